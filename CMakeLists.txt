@@ -1,0 +1,82 @@
+cmake_minimum_required(VERSION 3.16)
+project(vins VERSION 0.1.0 LANGUAGES CXX)
+
+# One catkin package, `vins`. Every module builds a ROS-free core library (Eigen, Ceres, OpenCV and
+# the standard library only); the ROS nodes build only when VINS_BUILD_ROS is ON and catkin is found.
+option(VINS_BUILD_ROS "Build the ROS 1 nodes (needs catkin and the ROS message packages)" ON)
+option(VINS_BUILD_TESTS "Build the gtest unit tests" ON)
+option(VINS_WERROR "Treat compiler warnings as errors" OFF)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(VINS_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d video ccalib)
+find_package(Ceres 2.0 REQUIRED)
+
+set(VINS_ROS_ENABLED OFF)
+if(VINS_BUILD_ROS)
+  find_package(catkin QUIET COMPONENTS
+    roscpp rosbag std_msgs sensor_msgs geometry_msgs nav_msgs visualization_msgs std_srvs
+    tf2_ros cv_bridge image_transport)
+  if(catkin_FOUND)
+    set(VINS_ROS_ENABLED ON)
+    catkin_package()
+  else()
+    message(WARNING "VINS_BUILD_ROS is ON but catkin was not found: building the ROS-free cores only")
+  endif()
+endif()
+message(STATUS "vins: ROS nodes ${VINS_ROS_ENABLED}, tests ${VINS_BUILD_TESTS}")
+
+if(VINS_ROS_ENABLED)
+  set(VINS_BIN_DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  set(VINS_LIB_DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+  set(VINS_SHARE_DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+else()
+  include(GNUInstallDirs)
+  set(VINS_BIN_DESTINATION ${CMAKE_INSTALL_LIBDIR}/vins)
+  set(VINS_LIB_DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  set(VINS_SHARE_DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/vins)
+endif()
+
+# Real EuRoC fragments live beside the checkout, never inside it; tests skip when they are absent.
+get_filename_component(VINS_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+
+if(VINS_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# vins_add_gtest(<name> SOURCES ... LIBS ...): one gtest binary, its cases registered with ctest.
+function(vins_add_gtest name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    VINS_SHARED_DATA_DIR="${VINS_SHARED_DATA_DIR}"
+    VINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(camera_models)
+add_subdirectory(feature_tracker)
+add_subdirectory(vins_estimator)
+add_subdirectory(pose_graph)
+add_subdirectory(tools)
+if(VINS_BUILD_TESTS)
+  add_subdirectory(test)
+endif()
+
+install(DIRECTORY config launch DESTINATION ${VINS_SHARE_DESTINATION})

@@ -1,0 +1,53 @@
+# vins: the two commands of the README, plus the pieces they are made of.
+#   make test    install what is missing, build with ROS (colcon) and without (plain CMake), run every test
+#   make build   install what is missing, colcon build into install/
+# Debian's tools come first on PATH: a pyenv python3 breaks catkin (no catkin_pkg).
+SHELL := /bin/bash
+export PATH := /usr/bin:/bin:/usr/sbin:/sbin:$(PATH)
+
+ROOT       := $(CURDIR)
+JOBS       ?= $(shell nproc)
+BUILD_TYPE ?= Release
+CORE_DIR   := $(ROOT)/build/core
+COLCON_ARGS := --event-handlers console_direct+ --cmake-args -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DVINS_WERROR=ON
+
+.PHONY: all deps deps-core build build-core test test-core test-ros clean help
+
+all: build
+
+help:
+	@sed -n '2,4p' Makefile
+
+deps:
+	@bash scripts/install_deps.sh
+
+deps-core:
+	@bash scripts/install_deps.sh --core-only
+
+# colcon build of the catkin package into install/ (what `source install/setup.bash` uses).
+build: deps
+	@mkdir -p build && touch build/COLCON_IGNORE
+	colcon build $(COLCON_ARGS)
+
+# Plain CMake build of the ROS-free cores and their tests.
+build-core: deps-core
+	cmake -S . -B $(CORE_DIR) -DVINS_BUILD_ROS=OFF -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DVINS_WERROR=ON
+	cmake --build $(CORE_DIR) -j$(JOBS)
+
+test-core: build-core
+	bash scripts/run_ctest.sh core $(CORE_DIR)
+
+test-ros: build
+	source install/setup.bash && bash scripts/run_ctest.sh ros $(ROOT)/build/vins
+
+# Every test, both builds; ends with one line "total: N passed, N failed[, N skipped]".
+test: deps
+	@$(MAKE) --no-print-directory build-core build
+	@rm -f build/ctest_*.summary
+	@status=0; \
+	bash scripts/run_ctest.sh core $(CORE_DIR) || status=1; \
+	( source install/setup.bash && bash scripts/run_ctest.sh ros $(ROOT)/build/vins ) || status=1; \
+	bash scripts/run_ctest.sh --total; exit $$status
+
+clean:
+	rm -rf build/core build/vins install log

@@ -1,0 +1,43 @@
+#pragma once
+/// @file
+/// @brief Parameters of the feature tracker, read from a VINS-Mono config file.
+
+#include <iosfwd>
+#include <string>
+
+namespace vins {
+class ConfigReader;
+}
+
+namespace vins::tracker {
+
+/// @brief Front-end parameters. Keys and meanings follow VINS-Mono's config files; the ones
+/// marked "optional" are ours, with the original's hard-coded value as default.
+struct TrackerParams {
+  std::string config_file;      ///< the file read (it also holds the camera calibration)
+  std::string image_topic = "/cam0/image_raw";  ///< `image_topic`
+  int max_cnt = 150;            ///< `max_cnt`: features kept per image
+  int min_dist_px = 30;         ///< `min_dist`: minimum distance between features [px]
+  double freq_hz = 10.0;        ///< `freq`: publishing rate [Hz]; 0 publishes every image
+  double f_threshold_px = 1.0;  ///< `F_threshold`: fundamental-matrix RANSAC threshold [px]
+  bool show_track = true;       ///< `show_track`: publish the track image
+  bool equalize = true;         ///< `equalize`: CLAHE before tracking
+  bool fisheye = false;         ///< `fisheye`: apply the fisheye mask
+  /// `fisheye_mask` (optional): mask image, resolved against the config folder; by default
+  /// `fisheye_mask.jpg` in the config folder or its parent (where the original keeps it).
+  std::string fisheye_mask_path;
+  double virtual_focal_length_px = 460.0;  ///< `virtual_focal_length` (optional): F-test camera
+  int klt_window_px = 21;                  ///< `klt_window` (optional): LK window side [px]
+  int klt_pyramid_levels = 3;              ///< `klt_pyramid_levels` (optional): LK levels above 0
+
+  /// @brief Reads every key from @p reader, then validate(); throws ConfigError naming the key.
+  static TrackerParams fromConfig(const ConfigReader& reader);
+  /// @brief Opens @p path and reads it.
+  static TrackerParams fromYaml(const std::string& path);
+  /// @brief Throws ConfigError naming the first key whose value is out of range.
+  void validate() const;
+  /// @brief Writes every parameter, one per line, with its key and unit.
+  void print(std::ostream& os) const;
+};
+
+}  // namespace vins::tracker

@@ -1,0 +1,42 @@
+#pragma once
+/// @file
+/// @brief Parameters of the pose graph (loop closure, relocalization, map I/O).
+
+#include <iosfwd>
+#include <string>
+
+namespace vins {
+class ConfigReader;
+}
+
+namespace vins::pose_graph {
+
+/// @brief Pose-graph parameters. Keys follow VINS-Mono's config files; `skip_cnt` and `skip_dis`
+/// come from ROS parameters in the original's launch file and are optional keys here.
+struct PoseGraphParams {
+  std::string config_file;  ///< the file read
+  std::string image_topic = "/cam0/image_raw";  ///< `image_topic`
+  std::string output_path;  ///< `output_path`: where vins_result_loop.csv goes (resolved)
+  bool loop_closure = true;             ///< `loop_closure`
+  bool load_previous_pose_graph = false;  ///< `load_previous_pose_graph`
+  bool fast_relocalization = false;     ///< `fast_relocalization`
+  std::string pose_graph_save_path;     ///< `pose_graph_save_path` (resolved against the config)
+  bool save_image = true;               ///< `save_image`: keep keyframe images for debugging
+  double visualize_camera_size = 0.4;   ///< `visualize_camera_size` [m]
+  int skip_cnt = 0;                     ///< `skip_cnt` (optional): keyframes skipped between two used
+  double skip_dis_m = 0.0;              ///< `skip_dis` (optional): minimum travel between keyframes [m]
+
+  /// @brief Reads every key from @p reader, then validate(); throws ConfigError naming the key.
+  static PoseGraphParams fromConfig(const ConfigReader& reader);
+  /// @brief Opens @p path and reads it.
+  static PoseGraphParams fromYaml(const std::string& path);
+  /// @brief Throws ConfigError naming the first key whose value is out of range.
+  void validate() const;
+  /// @brief Writes every parameter, one per line, with its key and unit.
+  void print(std::ostream& os) const;
+
+  /// @brief `<output_path>/vins_result_loop.csv`.
+  std::string resultLoopPath() const;
+};
+
+}  // namespace vins::pose_graph

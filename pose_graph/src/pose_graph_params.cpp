@@ -1,0 +1,59 @@
+#include "vins/pose_graph/pose_graph_params.h"
+
+#include <filesystem>
+#include <ostream>
+
+#include "vins/common/config_reader.h"
+#include "vins/common/param_checks.h"
+
+namespace vins::pose_graph {
+
+PoseGraphParams PoseGraphParams::fromConfig(const ConfigReader& reader) {
+  PoseGraphParams p;
+  p.config_file = reader.path();
+  p.image_topic = reader.getString("image_topic");
+  p.output_path = reader.getPath("output_path");
+  p.loop_closure = reader.getFlag("loop_closure");
+  p.load_previous_pose_graph = reader.getFlag("load_previous_pose_graph");
+  p.fast_relocalization = reader.getFlag("fast_relocalization");
+  p.pose_graph_save_path = reader.getPath("pose_graph_save_path");
+  p.save_image = reader.getFlag("save_image");
+  p.visualize_camera_size = reader.getDouble("visualize_camera_size");
+  if (reader.has("skip_cnt")) p.skip_cnt = reader.getInt("skip_cnt");
+  if (reader.has("skip_dis")) p.skip_dis_m = reader.getDouble("skip_dis");
+  validateFromFile(reader, [&] { p.validate(); });
+  return p;
+}
+
+PoseGraphParams PoseGraphParams::fromYaml(const std::string& path) {
+  return fromConfig(ConfigReader(path));
+}
+
+void PoseGraphParams::validate() const {
+  requireParam(!image_topic.empty(), "image_topic", "a topic name", "''");
+  requireParam(!output_path.empty(), "output_path", "a folder", "''");
+  requireParam(!pose_graph_save_path.empty(), "pose_graph_save_path", "a folder", "''");
+  requirePositive("visualize_camera_size", visualize_camera_size);
+  requireInRange("skip_cnt", skip_cnt, 0, 1000000);
+  requireNonNegative("skip_dis", skip_dis_m);
+}
+
+void PoseGraphParams::print(std::ostream& os) const {
+  os << "pose_graph parameters (" << config_file << ")\n"
+     << "  image_topic              " << image_topic << "\n"
+     << "  output_path              " << output_path << "\n"
+     << "  loop_closure             " << loop_closure << "\n"
+     << "  load_previous_pose_graph " << load_previous_pose_graph << "\n"
+     << "  fast_relocalization      " << fast_relocalization << "\n"
+     << "  pose_graph_save_path     " << pose_graph_save_path << "\n"
+     << "  save_image               " << save_image << "\n"
+     << "  visualize_camera_size    " << visualize_camera_size << " m\n"
+     << "  skip_cnt                 " << skip_cnt << "\n"
+     << "  skip_dis                 " << skip_dis_m << " m\n";
+}
+
+std::string PoseGraphParams::resultLoopPath() const {
+  return (std::filesystem::path(output_path) / "vins_result_loop.csv").string();
+}
+
+}  // namespace vins::pose_graph

@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# Installs what building and testing `vins` needs on Debian 12, and nothing that is already there.
+#
+#   scripts/install_deps.sh [--core-only] [--venv DIR]
+#
+# Idempotent: a package already installed is skipped, and apt is not touched at all when nothing
+# is missing. Works as root or through sudo. Python tools from PyPI (evo, used by the evaluation)
+# go into a virtual environment created from Debian's /usr/bin/python3 (default: build/venv),
+# never into the pyenv python that may come first on PATH (it has no catkin_pkg and breaks catkin).
+set -eo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+venv_dir="${here}/build/venv"
+core_only=0
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --core-only) core_only=1 ;;
+    --venv) venv_dir="$2"; shift ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    *) echo "install_deps.sh: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+  shift
+done
+
+# Debian's own tools first: a pyenv python3 earlier on PATH breaks catkin and colcon.
+export PATH="/usr/bin:/bin:/usr/sbin:/sbin:${PATH}"
+
+core_pkgs=(
+  build-essential cmake pkg-config git
+  libeigen3-dev libceres-dev libsuitesparse-dev libgoogle-glog-dev
+  libopencv-dev libopencv-contrib-dev
+  libgtest-dev
+  python3 python3-venv python3-numpy python3-yaml
+)
+ros_pkgs=(
+  catkin ros-core-dev ros-cmake-modules
+  libroscpp-dev librosbag-dev libtf2-ros-dev libcv-bridge-dev libimage-transport-dev
+  libstd-msgs-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
+  libvisualization-msgs-dev libstd-srvs-dev
+  rosbash python3-roslaunch python3-rosbag python3-rostopic python3-rosnode
+  colcon python3-colcon-ros python3-colcon-cmake python3-colcon-bash
+  python3-colcon-test-result python3-colcon-package-selection
+)
+pkgs=("${core_pkgs[@]}")
+[[ $core_only -eq 1 ]] || pkgs+=("${ros_pkgs[@]}")
+
+missing=()
+for p in "${pkgs[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q '^install ok installed$'; then
+    missing+=("$p")
+  fi
+done
+
+if [[ ${#missing[@]} -gt 0 ]]; then
+  if [[ $(id -u) -eq 0 ]]; then
+    sudo_cmd=()
+  elif command -v sudo >/dev/null 2>&1; then
+    sudo_cmd=(sudo)
+  else
+    echo "install_deps.sh: missing packages (${missing[*]}) and neither root nor sudo is available." >&2
+    exit 1
+  fi
+  echo "install_deps.sh: installing ${#missing[@]} Debian packages: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo_cmd[@]}" apt-get update -qq || {
+    echo "install_deps.sh: 'apt-get update' failed: is Debian's package mirror reachable?" >&2; exit 1; }
+  if ! "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/tmp/vins_apt.log 2>&1; then
+    tail -n 20 /tmp/vins_apt.log >&2
+    for p in "${missing[@]}"; do
+      apt-cache policy "$p" 2>/dev/null | grep -q 'Candidate: (none)\|^$' && \
+        echo "install_deps.sh: package '$p' cannot be had from the configured apt sources." >&2
+      [[ -z "$(apt-cache policy "$p" 2>/dev/null)" ]] && \
+        echo "install_deps.sh: package '$p' is unknown to apt." >&2
+    done
+    echo "install_deps.sh: apt-get install failed (full log: /tmp/vins_apt.log)." >&2
+    exit 1
+  fi
+else
+  echo "install_deps.sh: all ${#pkgs[@]} Debian packages present."
+fi
+
+# PyPI tools into the project's virtual environment (Debian's python, system site packages
+# visible so that numpy/yaml/rosbag from Debian are usable there too).
+py_tools=(evo==1.38.1)
+if [[ ! -x "${venv_dir}/bin/python" ]]; then
+  /usr/bin/python3 -m venv --system-site-packages "${venv_dir}"
+fi
+need_py=()
+for t in "${py_tools[@]}"; do
+  name="${t%%==*}"
+  "${venv_dir}/bin/python" -m pip show -q "$name" >/dev/null 2>&1 || need_py+=("$t")
+done
+if [[ ${#need_py[@]} -gt 0 ]]; then
+  echo "install_deps.sh: installing into ${venv_dir}: ${need_py[*]}"
+  "${venv_dir}/bin/python" -m pip install -q --disable-pip-version-check "${need_py[@]}" || {
+    echo "install_deps.sh: pip could not install ${need_py[*]} (is PyPI reachable?)." >&2; exit 1; }
+else
+  echo "install_deps.sh: python tools present in ${venv_dir}."
+fi

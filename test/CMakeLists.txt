@@ -1,0 +1,19 @@
+# Unit and integration tests. Each subfolder registers its gtest binaries with vins_add_gtest().
+set(VINS_PYTHON "${PROJECT_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH
+    "Python of the project's virtual environment (scripts/install_deps.sh creates it)")
+
+add_test(NAME core_is_ros_free
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR})
+
+add_subdirectory(common)
+add_subdirectory(config)
+add_subdirectory(camera_models)
+add_subdirectory(sim)
+add_subdirectory(eval)
+# Being written concurrently; made unconditional when it lands.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
+  add_subdirectory(render)
+endif()
+if(VINS_ROS_ENABLED)
+  add_subdirectory(ros)
+endif()
