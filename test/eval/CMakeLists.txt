@@ -1,0 +1,17 @@
+# Python unittest suites of scripts/vins_evaluate.py (trajectory evaluation: readers, ATE/RPE,
+# the command end to end). They run with ${VINS_PYTHON}, the venv that holds evo
+# (scripts/install_deps.sh). Tests needing ../shared/data report themselves skipped without it.
+if(NOT DEFINED VINS_PYTHON)
+  message(WARNING "VINS_PYTHON is not set: the trajectory-evaluation tests are not registered")
+  return()
+endif()
+
+foreach(suite test_readers test_metrics test_cli)
+  add_test(NAME eval_${suite}
+           COMMAND ${VINS_PYTHON} -m unittest -v ${suite}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(eval_${suite} PROPERTIES
+                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg"
+                       TIMEOUT 180
+                       LABELS "eval;python")
+endforeach()
