@@ -29,7 +29,7 @@ core_pkgs=(
   build-essential cmake pkg-config git
   libeigen3-dev libceres-dev libsuitesparse-dev libgoogle-glog-dev
   libopencv-dev libopencv-contrib-dev
-  libgtest-dev
+  libgtest-dev libgmock-dev
   python3 python3-venv python3-numpy python3-yaml
 )
 ros_pkgs=(
