@@ -9,12 +9,17 @@ add_library(vins_sim
 target_include_directories(vins_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vins_sim PUBLIC Eigen3::Eigen)
 
-# vins_sim_motion --preset NAME --out DIR [--seed N] [--zero-noise] [--data DIR]
-add_executable(vins_sim_motion tools/vins_sim_motion.cpp)
-target_link_libraries(vins_sim_motion PRIVATE vins_sim)
-target_compile_definitions(vins_sim_motion PRIVATE
+# vins_sim_sequence: the whole sequence (images through vins_render, IMU, ground truth, config).
+add_library(vins_sim_sequence src/sequence.cpp)
+target_link_libraries(vins_sim_sequence PUBLIC vins_sim vins_render vins_camera_models
+  PRIVATE opencv_imgcodecs)
+
+# vins_sim_generate --preset NAME --out DIR [options]
+add_executable(vins_sim_generate tools/vins_sim_generate.cpp)
+target_link_libraries(vins_sim_generate PRIVATE vins_sim_sequence)
+target_compile_definitions(vins_sim_generate PRIVATE
   VINS_SHARED_DATA_DIR="${VINS_SHARED_DATA_DIR}")
-install(TARGETS vins_sim_motion RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
+install(TARGETS vins_sim_generate RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
 
 vins_add_gtest(vins_sim_test
   SOURCES
@@ -23,3 +28,14 @@ vins_add_gtest(vins_sim_test
     test_fit_real.cpp
     test_presets.cpp
   LIBS vins_sim vins_test_common)
+
+vins_add_gtest(vins_sim_sequence_test SOURCES test_sequence.cpp
+  LIBS vins_sim_sequence vins_estimator opencv_imgcodecs)
+
+# scripts/asl_to_rosbag.py end to end on a generated sequence (Python, the project's venv).
+add_test(NAME sim_asl_to_rosbag
+  COMMAND ${VINS_PYTHON} -m unittest -v test_asl_to_rosbag
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(sim_asl_to_rosbag PROPERTIES
+  ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;VINS_SIM_GENERATE=$<TARGET_FILE:vins_sim_generate>"
+  TIMEOUT 300)

@@ -39,6 +39,14 @@ struct SineSum {
 /// A procedural motion: position and ZYX Euler angles as sums of sinusoids, each on its own time
 /// scale from a common start phase: position time s_p = scale_p t + offset, rotation time
 /// s_r = scale_r t + offset.
+/// The procedural motion orients a frame with x forward and z up; the body is EuRoC's IMU frame
+/// mounted on it: body x up, body y right, body z forward (where EuRoC's cam0 looks, T_BS).
+Eigen::Quaterniond eurocBodyMount() {
+  Eigen::Matrix3d R;  // columns: body x, y, z in the motion frame
+  R << 0.0, 0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0;
+  return Eigen::Quaterniond(R);
+}
+
 struct Motion {
   SineSum pos[3];
   SineSum yaw, pitch, roll;
@@ -195,7 +203,7 @@ SimTrajectory makeProcedural(const std::string& name, const ProceduralSpec& spec
   for (int k = 0; k < n_seg + 3; ++k) {
     const double t = (k - 1) * kKnotSpacing_s;
     p[k] = m.position(t).cwiseMax(lo).cwiseMin(hi);
-    q[k] = m.orientation(t);
+    q[k] = m.orientation(t) * eurocBodyMount();
     if (k > 0 && q[k].coeffs().dot(q[k - 1].coeffs()) < 0.0) q[k].coeffs() *= -1.0;
   }
   SimTrajectory out;
@@ -223,6 +231,17 @@ SimTrajectory makeReplay(const std::string& name, const std::string& file,
   out.start_ns = out.spline.startNs();
   out.end_ns = std::min(out.spline.endNs(), gt.back().t_ns);
   out.procedural = false;
+  // Real recordings start at rest (MH_01 on the floor, V1_01 hovering); VINS initializes from a
+  // moving start, so the replay begins kReplayLeadS before the speed first exceeds
+  // kReplayStartSpeedMps.
+  constexpr double kReplayStartSpeedMps = 0.3;
+  constexpr int64_t kReplayLeadNs = 300'000'000;
+  for (int64_t t = out.start_ns; t < out.end_ns; t += 10'000'000) {
+    if (out.spline.evaluateNs(t).v_w.norm() > kReplayStartSpeedMps) {
+      out.start_ns = std::max(out.start_ns, t - kReplayLeadNs);
+      break;
+    }
+  }
   peakSpeedAndRate(out, 0.01, &out.advertised_speed_m_s, &out.advertised_rate_rad_s);
   return out;
 }

@@ -10,6 +10,8 @@
 /// | fast  | 40 s, aggressive like MH_04/05 (peak 2.5 m/s, 2 rad/s) |
 /// | mh01  | replay of the real MH_01_easy ground truth (euroc_gt/MH_01_easy.txt, 200 Hz) |
 /// | v101  | replay of the real V1_01_easy ground truth (euroc_gt/V1_01_easy.csv, 20 Hz) |
+/// Replays start 0.3 s before the recorded speed first exceeds 0.3 m/s (the recordings begin at
+/// rest; VINS initializes from a moving start).
 ///
 /// Procedural presets move from the first instant: the generator picks the first start phase (of
 /// 200 candidates, else the best) whose speed and body rate stay above 0.4 m/s and 0.4 rad/s
@@ -18,8 +20,10 @@
 /// speed and rate exactly (on the analytic motion; the spline is within ~1 %). They keep the body inside the hall shrunk by its margin. Positions are sums of
 /// sinusoids sampled into the spline's control points; since a B-spline stays in the convex hull of
 /// its control points, control points inside the (convex) box keep the whole trajectory inside.
-/// Orientation: R = Rz(yaw) Ry(pitch) Rx(roll), yaw sweeping around the hall, roll/pitch within
-/// +-20 degrees.
+/// Orientation: R_w_b = Rz(yaw) Ry(pitch) Rx(roll) R_mount, yaw sweeping around the hall,
+/// roll/pitch within +-20 degrees, and R_mount placing EuRoC's IMU frame on the flying frame: body
+/// x up, y right, z forward (where EuRoC's cam0 looks), so a level body at rest reads +g on x,
+/// as the real EuRoC IMU does.
 
 #include <Eigen/Core>
 #include <cstdint>
