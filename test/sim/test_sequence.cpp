@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -81,7 +82,7 @@ SequenceSummary* GeneratedSequence::summary_ = nullptr;
 TEST_F(GeneratedSequence, FilesCountsAndStamps) {
   const fs::path mav0 = *dir_ / "mav0";
   const std::vector<CamRow> cams = readCamCsv(mav0 / "cam0" / "data.csv");
-  // 1.5 s at 20 Hz, the first and last exposures 12.5 ms inside the IMU span.
+  // 1.5 s at 20 Hz, exposures at least td = 12.5 ms inside the IMU span.
   ASSERT_EQ(static_cast<int>(cams.size()), summary_->num_images);
   EXPECT_EQ(cams.size(), 30u);
   for (std::size_t i = 1; i < cams.size(); ++i) {
@@ -105,8 +106,8 @@ TEST_F(GeneratedSequence, FilesCountsAndStamps) {
       readEurocGroundTruth((mav0 / "state_groundtruth_estimate0" / "data.csv").string());
   EXPECT_EQ(gt.size(), imu.size());
   // td: an image stamped s was exposed at s + td on the IMU clock.
-  EXPECT_EQ(cams.front().stamp_ns + 12'500'000, imu.front().t_ns + 12'500'000 - 0);
-  EXPECT_EQ((cams.front().stamp_ns + 12'500'000 - imu.front().t_ns) % 5'000'000, 0);
+  // The first exposure is the first IMU stamp at least td after the first IMU sample.
+  EXPECT_EQ(cams.front().stamp_ns + 12'500'000 - imu.front().t_ns, 15'000'000);
   EXPECT_TRUE(fs::exists(*dir_ / "generator.yaml"));
 }
 
@@ -154,7 +155,7 @@ TEST_F(GeneratedSequence, GroundTruthPosesAndDepthMapsAgree) {
     d.convertTo(m, CV_64F, 1e-3);
     return m;
   };
-  std::vector<double> px_err, depth_err;
+  std::vector<double> depth_err;
   for (std::size_t a = 0; a + 4 < cams.size(); a += 5) {
     const std::size_t b = a + 4;  // 0.2 s later
     const cv::Mat da = depthAt(cams[a].stamp_ns), db = depthAt(cams[b].stamp_ns);
@@ -180,7 +181,6 @@ TEST_F(GeneratedSequence, GroundTruthPosesAndDepthMapsAgree) {
           }
         if (hi - lo > 0.05) continue;
         depth_err.push_back(std::abs(db.at<double>(iv, iu) - X_cb.z()));
-        (void)px_err;
       }
     }
   }
@@ -188,10 +188,43 @@ TEST_F(GeneratedSequence, GroundTruthPosesAndDepthMapsAgree) {
   std::sort(depth_err.begin(), depth_err.end());
   const double median = depth_err[depth_err.size() / 2];
   const double p90 = depth_err[depth_err.size() * 9 / 10];
-  RecordProperty("median_depth_error_m", std::to_string(median));
+  std::cout << "depth prediction error over " << depth_err.size() << " points: median " << median
+            << " m, p90 " << p90 << " m\n";
   // Depth is quantized to 1 mm and sampled at the nearest pixel (up to ~0.7 px off).
   EXPECT_LT(median, 0.01) << "p90 " << p90;
   EXPECT_LT(p90, 0.03);
+}
+
+TEST(SequenceLenses, FisheyeModelsAndRollingShutterWriteConsistentFiles) {
+  for (const auto& [lens, model] :
+       {std::pair{SimLens::kKannalaBrandt, camera_models::ModelType::kKannalaBrandt},
+        std::pair{SimLens::kMei, camera_models::ModelType::kMei}}) {
+    const fs::path dir = fs::temp_directory_path() / "vins_test_sequence_lens";
+    fs::remove_all(dir);
+    SequenceOptions options;
+    options.preset = "fast";
+    options.lens = lens;
+    options.max_duration_s = 0.3;
+    options.supersampling = 1;
+    options.rolling_shutter_tr_s = 0.02;
+    const SequenceSummary s = generateSequence(options, dir.string());
+    EXPECT_EQ(s.num_images, 6);  // exposures from 10 ms to 290 ms (tr/2 inside the IMU span)
+    const ConfigReader reader((dir / "vins_config.yaml").string());
+    EXPECT_EQ(camera_models::cameraFromConfig(reader)->modelType(), model);
+    const auto est = estimator::EstimatorParams::fromConfig(reader);
+    EXPECT_TRUE(est.rolling_shutter);
+    EXPECT_DOUBLE_EQ(est.rolling_shutter_tr_s, 0.02);
+    EXPECT_TRUE(est.estimate_td);
+    const std::vector<CamRow> cams = readCamCsv(dir / "mav0" / "cam0" / "data.csv");
+    ASSERT_FALSE(cams.empty());
+    const cv::Mat img = cv::imread((dir / "mav0" / "cam0" / "data" / cams.back().file).string(),
+                                   cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(img.type(), CV_8UC1);
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(img, mean, stddev);
+    EXPECT_GT(stddev[0], 20.0) << "a textured view";
+    fs::remove_all(dir);
+  }
 }
 
 TEST(SequenceOptions, RejectsBadOptions) {

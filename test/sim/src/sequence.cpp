@@ -324,8 +324,12 @@ SequenceSummary generateSequence(const SequenceOptions& options, const std::stri
   const std::vector<int> png_params = {cv::IMWRITE_PNG_COMPRESSION, 1};
   const auto t_start = std::chrono::steady_clock::now();
   int k = 0;
+  // Exposures on the IMU grid (when the camera period is a multiple of the IMU's), as in EuRoC.
+  const int64_t imu_period_ns = imu_params.periodNs();
+  const int64_t first_ns =
+      traj.start_ns + (guard_ns + imu_period_ns - 1) / imu_period_ns * imu_period_ns;
   const int64_t last_ns = options.render_images ? traj.end_ns - guard_ns : traj.start_ns - 1;
-  for (int64_t t_true = traj.start_ns + guard_ns; t_true <= last_ns; t_true += period_ns, ++k) {
+  for (int64_t t_true = first_ns; t_true <= last_ns; t_true += period_ns, ++k) {
     const int64_t stamp = t_true - td_ns;
     const double t_s = traj.spline.toSeconds(t_true);
     render::FrameOptions frame;
