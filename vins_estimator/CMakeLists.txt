@@ -2,6 +2,9 @@
 add_library(vins_estimator
   src/estimator_params.cpp
   src/pose_manifold.cpp
+  src/preintegration.cpp
+  src/imu_factor.cpp
+  src/imu_propagator.cpp
 )
 target_include_directories(vins_estimator PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -1,3 +1,8 @@
 # vins_estimator core: manifold, preintegration, factors, marginalization.
 vins_add_gtest(vins_estimator_manifold_test SOURCES test_pose_manifold.cpp
   LIBS vins_estimator vins_test_common GTest::gmock)
+vins_add_gtest(vins_estimator_preintegration_test
+  SOURCES test_preintegration.cpp test_preintegration_real.cpp test_preintegration_propagator.cpp
+  LIBS vins_estimator vins_sim vins_test_common)
+vins_add_gtest(vins_estimator_imu_factor_test SOURCES test_imu_factor.cpp
+  LIBS vins_estimator vins_sim vins_test_common)
