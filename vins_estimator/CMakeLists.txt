@@ -5,6 +5,9 @@ add_library(vins_estimator
   src/preintegration.cpp
   src/imu_factor.cpp
   src/imu_propagator.cpp
+  src/projection_factor.cpp
+  src/marginalization.cpp
+  src/marginalization_factor.cpp
 )
 target_include_directories(vins_estimator PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -6,3 +6,7 @@ vins_add_gtest(vins_estimator_preintegration_test
   LIBS vins_estimator vins_sim vins_test_common)
 vins_add_gtest(vins_estimator_imu_factor_test SOURCES test_imu_factor.cpp
   LIBS vins_estimator vins_sim vins_test_common)
+vins_add_gtest(vins_estimator_projection_test SOURCES test_projection_factor.cpp
+  LIBS vins_estimator)
+vins_add_gtest(vins_estimator_marginalization_test SOURCES test_marginalization.cpp
+  LIBS vins_estimator)

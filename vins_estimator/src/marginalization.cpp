@@ -1,0 +1,304 @@
+#include "vins/estimator/marginalization.h"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <unordered_set>
+#include <utility>
+
+#include "vins/estimator/pose_manifold.h"
+
+namespace vins::estimator {
+
+namespace {
+
+using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+int tangentSizeOf(BlockKind kind, int size) {
+  return kind == BlockKind::kPose ? PoseManifold::kTangentSize : size;
+}
+
+/// Ceres' Corrector (see the file comment of marginalization.h), applied in place.
+void robustify(const ceres::LossFunction& loss, Eigen::VectorXd* r,
+               std::vector<Eigen::MatrixXd>* jacobians) {
+  const double s = r->squaredNorm();
+  double rho[3];
+  loss.Evaluate(s, rho);
+  if (!(rho[1] > 0.0)) {  // a loss that switches the term off here: no information
+    r->setZero();
+    for (Eigen::MatrixXd& J : *jacobians) J.setZero();
+    return;
+  }
+  const double sqrt_rho1 = std::sqrt(rho[1]);
+  double residual_scaling = sqrt_rho1;
+  double alpha_sq_norm = 0.0;
+  if (s > 0.0 && rho[2] > 0.0) {
+    const double alpha = 1.0 - std::sqrt(1.0 + 2.0 * s * rho[2] / rho[1]);
+    residual_scaling = sqrt_rho1 / (1.0 - alpha);
+    alpha_sq_norm = alpha / s;
+  }
+  for (Eigen::MatrixXd& J : *jacobians) {
+    J = sqrt_rho1 * (J - alpha_sq_norm * (*r) * (r->transpose() * J));
+  }
+  *r *= residual_scaling;
+}
+
+/// V diag(f(lambda)) V^T of a symmetric matrix, with f(lambda) = 1/lambda above the threshold and 0
+/// otherwise.
+Eigen::MatrixXd pseudoInverse(const Eigen::MatrixXd& A, double threshold) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (A + A.transpose()));
+  const Eigen::VectorXd inv =
+      (eig.eigenvalues().array() > threshold).select(eig.eigenvalues().array().inverse(), 0.0);
+  return eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+}
+
+}  // namespace
+
+int MarginalizationPrior::tangentSize() const {
+  int n = 0;
+  for (const int s : tangent_sizes) n += s;
+  return n;
+}
+
+std::vector<int> MarginalizationPrior::indicesOf(
+    const std::vector<const double*>& addresses) const {
+  std::vector<int> indices;
+  for (size_t k = 0; k < parameter_blocks.size(); ++k) {
+    for (const double* a : addresses) {
+      if (parameter_blocks[k] == a) {
+        indices.push_back(static_cast<int>(k));
+        break;
+      }
+    }
+  }
+  return indices;
+}
+
+MarginalizationPrior MarginalizationPrior::withShiftedAddresses(
+    const std::unordered_map<const double*, double*>& new_address) const {
+  MarginalizationPrior shifted = *this;
+  for (size_t k = 0; k < parameter_blocks.size(); ++k) {
+    const auto it = new_address.find(parameter_blocks[k]);
+    if (it == new_address.end()) {
+      throw std::invalid_argument("MarginalizationPrior::withShiftedAddresses: kept block " +
+                                  std::to_string(k) + " (size " + std::to_string(block_sizes[k]) +
+                                  ") has no new address");
+    }
+    shifted.parameter_blocks[k] = it->second;
+  }
+  return shifted;
+}
+
+bool MarginalizationPrior::delta(double const* const* values, Eigen::VectorXd* dx) const {
+  dx->resize(tangentSize());
+  const PoseManifold manifold;
+  for (size_t k = 0; k < parameter_blocks.size(); ++k) {
+    const Eigen::VectorXd& x0 = linearization_points[k];
+    if (kinds[k] == BlockKind::kPose) {
+      if (!manifold.Minus(values[k], x0.data(), dx->data() + tangent_offsets[k])) return false;
+    } else {
+      dx->segment(tangent_offsets[k], block_sizes[k]) =
+          Eigen::Map<const Eigen::VectorXd>(values[k], block_sizes[k]) - x0;
+    }
+  }
+  return true;
+}
+
+double MarginalizationPrior::cost() const {
+  std::vector<const double*> values(parameter_blocks.begin(), parameter_blocks.end());
+  Eigen::VectorXd dx;
+  if (!delta(values.data(), &dx)) return std::numeric_limits<double>::infinity();
+  return 0.5 * (r + J * dx).squaredNorm();
+}
+
+void MarginalizationInfo::addResidualBlock(ResidualBlockInfo info) {
+  if (!info.cost_function) {
+    throw std::invalid_argument("MarginalizationInfo::addResidualBlock: null cost function");
+  }
+  const std::vector<int32_t>& sizes = info.cost_function->parameter_block_sizes();
+  if (sizes.size() != info.parameter_blocks.size()) {
+    throw std::invalid_argument("MarginalizationInfo::addResidualBlock: the cost function has " +
+                                std::to_string(sizes.size()) + " parameter blocks, " +
+                                std::to_string(info.parameter_blocks.size()) + " given");
+  }
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    const double* block = info.parameter_blocks[k];
+    if (block == nullptr) {
+      throw std::invalid_argument("MarginalizationInfo::addResidualBlock: null parameter block");
+    }
+    const auto it = block_size_.find(block);
+    if (it != block_size_.end() && it->second != sizes[k]) {
+      throw std::invalid_argument(
+          "MarginalizationInfo::addResidualBlock: a parameter block appears with sizes " +
+          std::to_string(it->second) + " and " + std::to_string(sizes[k]));
+    }
+  }
+  for (const int d : info.drop_set) {
+    if (d < 0 || d >= static_cast<int>(sizes.size())) {
+      throw std::invalid_argument("MarginalizationInfo::addResidualBlock: drop index " +
+                                  std::to_string(d) + " out of range");
+    }
+  }
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    if (block_size_.emplace(info.parameter_blocks[k], sizes[k]).second) {
+      order_.push_back(info.parameter_blocks[k]);
+    }
+  }
+  blocks_.push_back(std::move(info));
+  linearized_ = false;
+}
+
+void MarginalizationInfo::addResidualBlock(std::shared_ptr<const ceres::CostFunction> cost_function,
+                                           std::shared_ptr<const ceres::LossFunction> loss_function,
+                                           std::vector<double*> parameter_blocks,
+                                           std::vector<int> drop_set) {
+  addResidualBlock(ResidualBlockInfo{std::move(cost_function), std::move(loss_function),
+                                     std::move(parameter_blocks), std::move(drop_set)});
+}
+
+void MarginalizationInfo::setBlockKind(const double* block, BlockKind kind) {
+  kind_override_[block] = kind;
+  linearized_ = false;
+}
+
+BlockKind MarginalizationInfo::kindOf(const double* block, int size) const {
+  const auto it = kind_override_.find(block);
+  if (it != kind_override_.end()) return it->second;
+  return size == PoseManifold::kAmbientSize ? BlockKind::kPose : BlockKind::kEuclidean;
+}
+
+void MarginalizationInfo::preMarginalize() {
+  evaluated_.clear();
+  evaluated_.reserve(blocks_.size());
+  x0_.clear();
+  for (const double* block : order_) {
+    const int size = block_size_.at(block);
+    if (kindOf(block, size) == BlockKind::kPose && size != PoseManifold::kAmbientSize) {
+      throw std::invalid_argument("MarginalizationInfo: a pose block must have size 7");
+    }
+    x0_[block] = Eigen::Map<const Eigen::VectorXd>(block, size);
+  }
+  const PoseManifold manifold;
+  for (size_t b = 0; b < blocks_.size(); ++b) {
+    const ResidualBlockInfo& info = blocks_[b];
+    const std::vector<int32_t>& sizes = info.cost_function->parameter_block_sizes();
+    const int num_residuals = info.cost_function->num_residuals();
+    Evaluated e;
+    e.residual.resize(num_residuals);
+    std::vector<RowMajorMatrix> ambient(sizes.size());
+    std::vector<double*> jacobian_ptrs(sizes.size());
+    for (size_t k = 0; k < sizes.size(); ++k) {
+      ambient[k].resize(num_residuals, sizes[k]);
+      jacobian_ptrs[k] = ambient[k].data();
+    }
+    if (!info.cost_function->Evaluate(info.parameter_blocks.data(), e.residual.data(),
+                                      jacobian_ptrs.data())) {
+      throw std::runtime_error("MarginalizationInfo::preMarginalize: residual block " +
+                               std::to_string(b) + " failed to evaluate");
+    }
+    e.tangent_jacobians.resize(sizes.size());
+    for (size_t k = 0; k < sizes.size(); ++k) {
+      const double* block = info.parameter_blocks[k];
+      if (kindOf(block, sizes[k]) == BlockKind::kPose) {
+        Eigen::Matrix<double, 7, 6, Eigen::RowMajor> plus;
+        manifold.PlusJacobian(block, plus.data());
+        e.tangent_jacobians[k] = ambient[k] * plus;
+      } else {
+        e.tangent_jacobians[k] = ambient[k];
+      }
+    }
+    if (info.loss_function) robustify(*info.loss_function, &e.residual, &e.tangent_jacobians);
+    evaluated_.push_back(std::move(e));
+  }
+  linearized_ = true;
+}
+
+MarginalizationPrior MarginalizationInfo::marginalize() const {
+  if (!linearized_) {
+    throw std::logic_error("MarginalizationInfo::marginalize: call preMarginalize() first");
+  }
+  std::unordered_set<const double*> dropped;
+  for (const ResidualBlockInfo& info : blocks_) {
+    for (const int d : info.drop_set) dropped.insert(info.parameter_blocks[d]);
+  }
+  // Tangent offsets: dropped blocks first (eq. 61), then the kept ones, each in order of first
+  // appearance.
+  std::unordered_map<const double*, int> offset;
+  int m = 0;
+  for (const double* block : order_) {
+    if (dropped.count(block) == 0) continue;
+    offset[block] = m;
+    m += tangentSizeOf(kindOf(block, block_size_.at(block)), block_size_.at(block));
+  }
+  int total = m;
+  MarginalizationPrior prior;
+  for (const double* block : order_) {
+    if (dropped.count(block) != 0) continue;
+    const int size = block_size_.at(block);
+    const BlockKind kind = kindOf(block, size);
+    offset[block] = total;
+    prior.parameter_blocks.push_back(const_cast<double*>(block));
+    prior.block_sizes.push_back(size);
+    prior.tangent_sizes.push_back(tangentSizeOf(kind, size));
+    prior.tangent_offsets.push_back(total - m);
+    prior.kinds.push_back(kind);
+    prior.linearization_points.push_back(x0_.at(block));
+    total += tangentSizeOf(kind, size);
+  }
+  const int n = total - m;
+
+  // H = sum J^T J, b = -sum J^T r (eq. 43).
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(total, total);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(total);
+  for (size_t i = 0; i < blocks_.size(); ++i) {
+    const ResidualBlockInfo& info = blocks_[i];
+    const Evaluated& e = evaluated_[i];
+    for (size_t k = 0; k < info.parameter_blocks.size(); ++k) {
+      const Eigen::MatrixXd& Jk = e.tangent_jacobians[k];
+      const int ok = offset.at(info.parameter_blocks[k]);
+      b.segment(ok, Jk.cols()).noalias() -= Jk.transpose() * e.residual;
+      for (size_t l = k; l < info.parameter_blocks.size(); ++l) {
+        const Eigen::MatrixXd& Jl = e.tangent_jacobians[l];
+        const int ol = offset.at(info.parameter_blocks[l]);
+        const Eigen::MatrixXd JkJl = Jk.transpose() * Jl;
+        H.block(ok, ol, Jk.cols(), Jl.cols()) += JkJl;
+        if (l != k) H.block(ol, ok, Jl.cols(), Jk.cols()) += JkJl.transpose();
+      }
+    }
+  }
+
+  // Schur complement (eq. 62) with a thresholded pseudo-inverse of H_mm.
+  Eigen::MatrixXd H_star;
+  Eigen::VectorXd b_star;
+  if (m > 0) {
+    const Eigen::MatrixXd H_mm_inv =
+        pseudoInverse(H.topLeftCorner(m, m), options_.drop_eigenvalue_threshold);
+    const Eigen::MatrixXd H_rm_H_mm_inv = H.bottomLeftCorner(n, m) * H_mm_inv;
+    H_star = H.bottomRightCorner(n, n) - H_rm_H_mm_inv * H.topRightCorner(m, n);
+    b_star = b.tail(n) - H_rm_H_mm_inv * b.head(m);
+  } else {
+    H_star = H;
+    b_star = b;
+  }
+
+  // H* = V S V^T = J*^T J*, J* = S^(1/2) V^T, r* = -S^(-1/2) V^T b* (rows of S > threshold).
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (H_star + H_star.transpose()));
+  std::vector<int> rows;
+  for (int k = 0; k < n; ++k) {
+    if (eig.eigenvalues()[k] > options_.prior_eigenvalue_threshold) rows.push_back(k);
+  }
+  const int rank = static_cast<int>(rows.size());
+  prior.J.resize(rank, n);
+  prior.r.resize(rank);
+  for (int i = 0; i < rank; ++i) {
+    const double lambda = eig.eigenvalues()[rows[i]];
+    const Eigen::VectorXd v = eig.eigenvectors().col(rows[i]);
+    prior.J.row(i) = std::sqrt(lambda) * v.transpose();
+    prior.r[i] = -v.dot(b_star) / std::sqrt(lambda);
+  }
+  return prior;
+}
+
+}  // namespace vins::estimator
