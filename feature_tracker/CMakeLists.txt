@@ -1,10 +1,33 @@
 # vins_feature_tracker: the KLT/Shi-Tomasi front end (ROS-free core).
 add_library(vins_feature_tracker
   src/tracker_params.cpp
+  src/tracker_steps.cpp
+  src/feature_tracker.cpp
+  src/track_image.cpp
 )
 target_include_directories(vins_feature_tracker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(vins_feature_tracker PUBLIC vins_camera_models)
+target_link_libraries(vins_feature_tracker PUBLIC
+  vins_camera_models opencv_core opencv_imgproc opencv_imgcodecs opencv_video opencv_calib3d)
 install(TARGETS vins_feature_tracker
   ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
   LIBRARY DESTINATION ${VINS_LIB_DESTINATION})
+
+# vins_tracker_bench [--images DIR] [--passes N]: per-frame time of tracking, RANSAC and
+# detection (median, 95th percentile) on one core, every image published.
+add_executable(vins_tracker_bench bench/bench_tracker.cpp)
+target_link_libraries(vins_tracker_bench PRIVATE vins_feature_tracker)
+target_compile_definitions(vins_tracker_bench PRIVATE
+  VINS_SHARED_DATA_DIR="${VINS_SHARED_DATA_DIR}"
+  VINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The node: rosrun vins feature_tracker _config_file:=<config>.
+if(VINS_ROS_ENABLED)
+  add_executable(feature_tracker
+    ros/feature_tracker_node.cpp
+    ros/conversions.cpp
+  )
+  target_include_directories(feature_tracker PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(feature_tracker PRIVATE vins_feature_tracker ${catkin_LIBRARIES})
+  install(TARGETS feature_tracker RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
+endif()

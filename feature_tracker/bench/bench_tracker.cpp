@@ -1,0 +1,169 @@
+// vins_tracker_bench [--images CAM_DIR] [--config YAML] [--passes N] [--shift PX]
+//
+// Per-frame wall time of the front-end steps on one core (cv::setNumThreads(1)), median and 95th
+// percentile, on the real EuRoC cam0 images (752x480) with max_cnt 150 and every image published
+// (freq 0), so that RANSAC, mask and detection run on every frame. CAM_DIR is an ASL camera folder
+// (data.csv + data/); default: the shared EuRoC snippet. The snippet is nearly static, so
+// --shift PX (default 4) also runs a second pass set in which image i is translated sideways by
+// PX px per image (a triangle wave of +-120 px, reflected border), so that points leave the image
+// and detection runs for real on most frames.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "vins/camera_models/camera.h"
+#include "vins/feature_tracker/feature_tracker.h"
+
+namespace {
+
+std::vector<std::pair<std::int64_t, std::string>> readCsv(const std::string& cam_dir) {
+  std::vector<std::pair<std::int64_t, std::string>> out;
+  std::ifstream in(cam_dir + "/data.csv");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    const std::size_t comma = line.find(',');
+    if (comma == std::string::npos) continue;
+    std::string name = line.substr(comma + 1);
+    while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
+    out.emplace_back(std::stoll(line.substr(0, comma)), cam_dir + "/data/" + name);
+  }
+  return out;
+}
+
+struct Stat {
+  double median = 0.0, p95 = 0.0, mean = 0.0;
+};
+
+Stat stats(std::vector<double> v) {
+  Stat s;
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.median = v[v.size() / 2];
+  s.p95 = v[std::min(v.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(v.size())))];
+  for (double x : v) s.mean += x;
+  s.mean /= static_cast<double>(v.size());
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string cam_dir = std::string(VINS_SHARED_DATA_DIR) + "/euroc_micro_v1_01/mav0/cam0";
+  std::string config = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_config.yaml";
+  int passes = 5;
+  double shift_px = 4.0;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (std::strcmp(argv[i], "--images") == 0) {
+      cam_dir = argv[i + 1];
+    } else if (std::strcmp(argv[i], "--config") == 0) {
+      config = argv[i + 1];
+    } else if (std::strcmp(argv[i], "--shift") == 0) {
+      shift_px = std::atof(argv[i + 1]);
+    } else if (std::strcmp(argv[i], "--passes") == 0) {
+      passes = std::max(1, std::atoi(argv[i + 1]));
+    } else {
+      std::cerr << "unknown option " << argv[i] << "\n";
+      return 2;
+    }
+  }
+  cv::setNumThreads(1);
+  const auto list = readCsv(cam_dir);
+  if (list.empty()) {
+    std::cerr << "no images in " << cam_dir << "/data.csv\n";
+    return 1;
+  }
+  std::vector<cv::Mat> images;
+  for (const auto& [t, path] : list) {
+    images.push_back(cv::imread(path, cv::IMREAD_GRAYSCALE));
+    if (images.back().empty()) {
+      std::cerr << "cannot read " << path << "\n";
+      return 1;
+    }
+  }
+  vins::tracker::TrackerParams params;
+  vins::camera_models::CameraPtr camera;
+  try {
+    params = vins::tracker::TrackerParams::fromYaml(config);
+    camera = vins::camera_models::cameraFromYaml(config);
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << "\n";
+    return 1;
+  }
+  params.freq_hz = 0.0;  // every image published: RANSAC, mask and detection on every frame
+
+  std::printf(
+      "vins_tracker_bench: %zu images %dx%d x %d passes, max_cnt %d, min_dist %d, "
+      "equalize %d, klt %dx%d / %d levels, every image published, 1 thread\n",
+      images.size(), images[0].cols, images[0].rows, passes, params.max_cnt, params.min_dist_px,
+      params.equalize ? 1 : 0, params.klt_window_px, params.klt_window_px,
+      params.klt_pyramid_levels);
+  auto bench = [&](const std::vector<cv::Mat>& imgs, const char* title) {
+    std::vector<double> eq, trk, lift, ransac, det, det_needed, total, npts, ndet;
+    for (int pass = 0; pass < passes; ++pass) {
+      vins::tracker::FeatureTracker tracker(params, camera);
+      for (std::size_t i = 0; i < imgs.size(); ++i) {
+        tracker.processImage(list[i].first, imgs[i]);
+        if (i == 0) continue;  // first image: detection only
+        const vins::tracker::TrackerTimings& t = tracker.lastTimings();
+        eq.push_back(t.equalize_ms);
+        trk.push_back(t.tracking_ms);
+        lift.push_back(t.lifting_ms);
+        ransac.push_back(t.ransac_ms);
+        det.push_back(t.detection_ms);
+        if (t.detected > 0) det_needed.push_back(t.detection_ms);
+        total.push_back(t.total_ms);
+        npts.push_back(static_cast<double>(t.tracked));
+        ndet.push_back(static_cast<double>(t.detected));
+      }
+    }
+    std::printf(
+        "\n%s: %.1f points tracked and %.1f detected per frame, detection ran on %zu of "
+        "%zu frames\n",
+        title, stats(npts).mean, stats(ndet).mean, det_needed.size(), det.size());
+    std::printf("%-34s %10s %10s %10s\n", "step [ms per frame]", "median", "p95", "mean");
+    const std::pair<const char*, std::vector<double>*> rows[] = {
+        {"CLAHE", &eq},
+        {"tracking (pyramid + LK)", &trk},
+        {"undistortion", &lift},
+        {"RANSAC (F-test)", &ransac},
+        {"detection (mask + Shi-Tomasi)", &det},
+        {"  on frames that detected", &det_needed},
+        {"total", &total}};
+    for (const auto& [name, v] : rows) {
+      const Stat s = stats(*v);
+      std::printf("%-34s %10.3f %10.3f %10.3f\n", name, s.median, s.p95, s.mean);
+    }
+  };
+  bench(images, "real EuRoC images (nearly static)");
+  if (shift_px > 0.0) {
+    std::vector<cv::Mat> moved;
+    const double amplitude = 120.0;
+    for (std::size_t i = 0; i < images.size(); ++i) {
+      // Triangle wave: 0 -> +A -> -A -> ..., |slope| = shift_px per image.
+      const double period = 4.0 * amplitude / shift_px;
+      const double phase = std::fmod(static_cast<double>(i), period) / period;
+      const double dx = amplitude * (phase < 0.25   ? 4.0 * phase
+                                     : phase < 0.75 ? 2.0 - 4.0 * phase
+                                                    : 4.0 * phase - 4.0);
+      const cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, 0);
+      cv::Mat out;
+      cv::warpAffine(images[i], out, M, images[i].size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+      moved.push_back(out);
+    }
+    char title[96];
+    std::snprintf(title, sizeof(title), "the same images sliding %.1f px per image", shift_px);
+    bench(moved, title);
+  }
+  return 0;
+}

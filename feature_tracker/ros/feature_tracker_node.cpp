@@ -1,0 +1,111 @@
+// rosrun vins feature_tracker _config_file:=<vins config>
+//
+// Thin ROS node around vins::tracker::FeatureTracker: subscribes `image_topic` (mono8, or
+// bgr8/rgb8 converted), publishes ~feature (sensor_msgs/PointCloud, VINS-Mono's layout),
+// ~feature_img (the tracks, when show_track) and ~restart (std_msgs/Bool). Single-threaded:
+// callbacks run in ros::spin(), so Ctrl-C ends it cleanly.
+#include <cv_bridge/cv_bridge.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud.h>
+#include <std_msgs/Bool.h>
+
+#include <cstdint>
+#include <exception>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <utility>
+
+#include "conversions.h"
+#include "vins/camera_models/camera.h"
+#include "vins/feature_tracker/feature_tracker.h"
+#include "vins/feature_tracker/tracker_params.h"
+
+namespace {
+
+namespace conv = vins::tracker::ros_conversions;
+
+class FeatureTrackerNode {
+ public:
+  FeatureTrackerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh,
+                     const vins::tracker::TrackerParams& params,
+                     vins::camera_models::CameraPtr camera)
+      : tracker_(params, std::move(camera)) {
+    feature_pub_ = pnh.advertise<sensor_msgs::PointCloud>("feature", 1000);
+    image_pub_ = pnh.advertise<sensor_msgs::Image>("feature_img", 1000);
+    restart_pub_ = pnh.advertise<std_msgs::Bool>("restart", 1000);
+    image_sub_ = nh.subscribe(params.image_topic, 100, &FeatureTrackerNode::onImage, this);
+    ROS_INFO("feature_tracker: listening on %s", params.image_topic.c_str());
+  }
+
+ private:
+  void reject(const std::string& why) {
+    ++rejected_;
+    ROS_WARN_THROTTLE(5.0, "feature_tracker: image dropped: %s (%lld dropped so far)", why.c_str(),
+                      static_cast<long long>(rejected_));
+  }
+
+  void onImage(const sensor_msgs::ImageConstPtr& msg) {
+    std::string error;
+    const cv::Mat mono = conv::toMono8(msg, &error);
+    if (mono.empty()) {
+      reject(error);
+      return;
+    }
+    vins::tracker::FeatureFrame frame;
+    try {
+      frame = tracker_.processImage(conv::stampNs(msg->header), mono);
+    } catch (const std::exception& e) {
+      reject(e.what());
+      return;
+    }
+    if (frame.restart) {
+      ROS_WARN("feature_tracker: image stamp jumped (backwards or a gap over 1 s): restart");
+      std_msgs::Bool restart;
+      restart.data = true;
+      restart_pub_.publish(restart);
+    }
+    if (!frame.publish) return;
+    feature_pub_.publish(conv::toFeatureCloud(frame, msg->header));
+    if (tracker_.params().show_track && image_pub_.getNumSubscribers() > 0) {
+      cv_bridge::CvImage out(msg->header, "bgr8", vins::tracker::drawTracks(mono, frame));
+      image_pub_.publish(out.toImageMsg());
+    }
+  }
+
+  vins::tracker::FeatureTracker tracker_;
+  ros::Publisher feature_pub_, image_pub_, restart_pub_;
+  ros::Subscriber image_sub_;
+  std::int64_t rejected_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "feature_tracker");
+  ros::NodeHandle nh;
+  ros::NodeHandle pnh("~");
+  std::string config_file;
+  if (!pnh.getParam("config_file", config_file) || config_file.empty()) {
+    ROS_FATAL(
+        "feature_tracker: the private parameter ~config_file is not set (e.g. "
+        "_config_file:=config/euroc/euroc_config.yaml)");
+    return 1;
+  }
+  std::unique_ptr<FeatureTrackerNode> node;
+  try {
+    const vins::tracker::TrackerParams params = vins::tracker::TrackerParams::fromYaml(config_file);
+    vins::camera_models::CameraPtr camera = vins::camera_models::cameraFromYaml(config_file);
+    std::ostringstream os;
+    params.print(os);
+    ROS_INFO("%s", os.str().c_str());
+    node = std::make_unique<FeatureTrackerNode>(nh, pnh, params, std::move(camera));
+  } catch (const std::exception& e) {
+    ROS_FATAL("feature_tracker: %s", e.what());
+    return 1;
+  }
+  ros::spin();
+  node.reset();
+  return 0;
+}

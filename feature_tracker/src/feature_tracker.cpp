@@ -1,0 +1,274 @@
+#include "vins/feature_tracker/feature_tracker.h"
+
+#include <algorithm>
+#include <chrono>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "vins/common/config_reader.h"
+
+namespace vins::tracker {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+cv::Mat loadFisheyeMask(const TrackerParams& params, const camera_models::Camera& camera) {
+  if (!params.fisheye) return cv::Mat();
+  const cv::Mat raw = cv::imread(params.fisheye_mask_path, cv::IMREAD_GRAYSCALE);
+  if (raw.empty()) {
+    throw ConfigError(params.config_file + ": key 'fisheye_mask': fisheye is 1 but the mask '" +
+                      params.fisheye_mask_path + "' cannot be read as an image");
+  }
+  if (raw.cols != camera.imageWidth() || raw.rows != camera.imageHeight()) {
+    throw ConfigError(params.config_file + ": key 'fisheye_mask': the mask '" +
+                      params.fisheye_mask_path + "' is " + std::to_string(raw.cols) + "x" +
+                      std::to_string(raw.rows) + " but the camera is " +
+                      std::to_string(camera.imageWidth()) + "x" +
+                      std::to_string(camera.imageHeight()));
+  }
+  return raw;
+}
+
+/// Binarizes a mask (JPEG masks are not exactly 0/255): > 127 is usable.
+cv::Mat binarizeMask(const cv::Mat& mask) {
+  if (mask.empty()) return mask;
+  cv::Mat out;
+  cv::threshold(mask, out, 127, 255, cv::THRESH_BINARY);
+  return out;
+}
+
+}  // namespace
+
+FeatureTracker::FeatureTracker(const TrackerParams& params, camera_models::CameraPtr camera)
+    : params_(params), camera_(std::move(camera)), gate_(params.freq_hz) {
+  if (!camera_) throw std::invalid_argument("FeatureTracker: null camera");
+  mask_ = binarizeMask(loadFisheyeMask(params_, *camera_));
+  klt_.window_px = params_.klt_window_px;
+  klt_.pyramid_levels = params_.klt_pyramid_levels;
+}
+
+FeatureTracker::FeatureTracker(const TrackerParams& params, camera_models::CameraPtr camera,
+                               const cv::Mat& mask)
+    : params_(params), camera_(std::move(camera)), gate_(params.freq_hz) {
+  if (!camera_) throw std::invalid_argument("FeatureTracker: null camera");
+  if (!mask.empty() && (mask.type() != CV_8UC1 || mask.cols != camera_->imageWidth() ||
+                        mask.rows != camera_->imageHeight())) {
+    throw std::invalid_argument("FeatureTracker: the mask must be CV_8UC1 of the camera's size");
+  }
+  mask_ = binarizeMask(mask);
+  klt_.window_px = params_.klt_window_px;
+  klt_.pyramid_levels = params_.klt_pyramid_levels;
+}
+
+void FeatureTracker::reset() {
+  tracks_.clear();
+  prev_pyramid_.clear();
+  have_prev_ = false;
+}
+
+std::optional<cv::Point2f> FeatureTracker::virtualPx(const Eigen::Vector3d& xyz) const {
+  return toVirtualPinhole(xyz, params_.virtual_focal_length_px, camera_->imageWidth(),
+                          camera_->imageHeight());
+}
+
+FeatureFrame FeatureTracker::processImage(std::int64_t t_ns, const cv::Mat& mono8) {
+  if (mono8.empty() || mono8.type() != CV_8UC1) {
+    throw std::invalid_argument("FeatureTracker: the image must be mono8 (CV_8UC1), got type " +
+                                std::to_string(mono8.type()) + (mono8.empty() ? " (empty)" : ""));
+  }
+  if (mono8.cols != camera_->imageWidth() || mono8.rows != camera_->imageHeight()) {
+    throw std::invalid_argument(
+        "FeatureTracker: the image is " + std::to_string(mono8.cols) + "x" +
+        std::to_string(mono8.rows) + " but the camera '" + camera_->cameraName() + "' is " +
+        std::to_string(camera_->imageWidth()) + "x" + std::to_string(camera_->imageHeight()));
+  }
+  const Clock::time_point t_start = Clock::now();
+  timings_ = TrackerTimings{};
+  FeatureFrame frame;
+  frame.t_ns = t_ns;
+
+  // 1. Stamp check.
+  if (have_prev_ && (t_ns <= prev_t_ns_ || t_ns - prev_t_ns_ > kMaxImageGapNs)) {
+    reset();
+    frame.restart = true;
+  }
+  const bool first = !have_prev_;
+
+  // 2. CLAHE.
+  Clock::time_point t0 = Clock::now();
+  cv::Mat image = params_.equalize ? equalizeClahe(mono8) : mono8.clone();
+  timings_.equalize_ms = msSince(t0);
+
+  // 3. LK tracking and border check.
+  t0 = Clock::now();
+  std::vector<cv::Mat> pyramid = buildKltPyramid(image, klt_);
+  if (!first) trackInto(pyramid);
+  timings_.tracking_ms = msSince(t0);
+
+  // 4. Lifting.
+  t0 = Clock::now();
+  {
+    std::vector<Track> lifted;
+    lifted.reserve(tracks_.size());
+    for (Track& tr : tracks_) {
+      const std::optional<Eigen::Vector3d> xyz = liftToNormalized(*camera_, tr.uv_px);
+      if (!xyz) {
+        ++timings_.lost;
+        --timings_.tracked;
+        continue;
+      }
+      tr.prev_xyz = tr.xyz;
+      tr.has_prev = true;
+      tr.xyz = *xyz;
+      lifted.push_back(tr);
+    }
+    tracks_.swap(lifted);
+  }
+  timings_.lifting_ms = msSince(t0);
+
+  // 5. Publish decision; F-test, mask and detection on published and first images.
+  if (first) {
+    gate_.reset(t_ns);
+  } else {
+    frame.publish = gate_.shouldPublish(t_ns);
+  }
+  if (first || frame.publish) {
+    timings_.full_step = true;
+    t0 = Clock::now();
+    if (!first) rejectWithFundamental();
+    timings_.ransac_ms = msSince(t0);
+    t0 = Clock::now();
+    maskAndDetect(image);
+    timings_.detection_ms = msSince(t0);
+  }
+
+  // 6. Output with velocities.
+  const double dt_s = first ? 0.0 : static_cast<double>(t_ns - prev_t_ns_) * 1e-9;
+  frame.points.reserve(tracks_.size());
+  for (const Track& tr : tracks_) {
+    FeaturePoint p;
+    p.id = tr.id;
+    p.uv_px = Eigen::Vector2d(tr.uv_px.x, tr.uv_px.y);
+    p.xyz = tr.xyz;
+    p.track_count = tr.track_count;
+    if (tr.has_prev && dt_s > 0.0 && tr.xyz.z() == 1.0 && tr.prev_xyz.z() == 1.0) {
+      p.velocity_per_s = (tr.xyz.head<2>() - tr.prev_xyz.head<2>()) / dt_s;
+    }
+    frame.points.push_back(p);
+  }
+
+  prev_pyramid_ = std::move(pyramid);
+  last_image_ = image;
+  prev_t_ns_ = t_ns;
+  have_prev_ = true;
+  timings_.total_ms = msSince(t_start);
+  return frame;
+}
+
+void FeatureTracker::trackInto(const std::vector<cv::Mat>& pyramid) {
+  if (tracks_.empty()) return;
+  std::vector<cv::Point2f> prev_px;
+  prev_px.reserve(tracks_.size());
+  for (const Track& tr : tracks_) prev_px.push_back(tr.uv_px);
+  std::vector<cv::Point2f> next_px;
+  const std::vector<std::uint8_t> status =
+      trackKlt(prev_pyramid_, pyramid, prev_px, &next_px, klt_);
+  std::vector<Track> kept;
+  kept.reserve(tracks_.size());
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    if (status[i] == 0 ||
+        !inBorder(next_px[i], camera_->imageWidth(), camera_->imageHeight(), kBorderPx)) {
+      ++timings_.lost;
+      continue;
+    }
+    Track tr = tracks_[i];
+    tr.uv_px = next_px[i];
+    ++tr.track_count;
+    kept.push_back(tr);
+  }
+  timings_.tracked = static_cast<int>(kept.size());
+  tracks_.swap(kept);
+}
+
+void FeatureTracker::rejectWithFundamental() {
+  std::vector<cv::Point2f> ref_px;
+  std::vector<cv::Point2f> cur_px;
+  std::vector<std::size_t> index;
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    const Track& tr = tracks_[i];
+    const std::optional<cv::Point2f> cur = virtualPx(tr.xyz);
+    if (!tr.ref_valid || !cur) continue;  // behind the virtual pinhole: not testable, kept
+    ref_px.push_back(tr.ref_virtual_px);
+    cur_px.push_back(*cur);
+    index.push_back(i);
+  }
+  const std::vector<std::uint8_t> inlier =
+      fundamentalInliers(ref_px, cur_px, params_.f_threshold_px);
+  std::vector<std::uint8_t> keep(tracks_.size(), 1);
+  for (std::size_t k = 0; k < index.size(); ++k) {
+    if (inlier[k] == 0) keep[index[k]] = 0;
+  }
+  std::vector<Track> kept;
+  kept.reserve(tracks_.size());
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    if (keep[i] != 0) {
+      kept.push_back(tracks_[i]);
+    } else {
+      ++timings_.ransac_rejected;
+    }
+  }
+  tracks_.swap(kept);
+}
+
+void FeatureTracker::maskAndDetect(const cv::Mat& image) {
+  const cv::Size size(camera_->imageWidth(), camera_->imageHeight());
+  std::vector<MaskCandidate> candidates;
+  candidates.reserve(tracks_.size());
+  for (const Track& tr : tracks_) candidates.push_back({tr.id, tr.track_count, tr.uv_px});
+  cv::Mat detection_mask;
+  std::vector<std::size_t> kept_idx =
+      selectWithMask(candidates, mask_, size, params_.min_dist_px, &detection_mask);
+  timings_.mask_rejected = static_cast<int>(tracks_.size() - kept_idx.size());
+  std::sort(kept_idx.begin(), kept_idx.end());  // back to id order (tracks_ is sorted by id)
+  std::vector<Track> kept;
+  kept.reserve(static_cast<std::size_t>(params_.max_cnt));
+  std::vector<cv::Point2f> existing;
+  for (std::size_t i : kept_idx) {
+    kept.push_back(tracks_[i]);
+    existing.push_back(tracks_[i].uv_px);
+  }
+  tracks_.swap(kept);
+
+  const int wanted = params_.max_cnt - static_cast<int>(tracks_.size());
+  const std::vector<cv::Point2f> corners =
+      detectCorners(image, detection_mask, wanted, params_.min_dist_px, existing);
+  for (const cv::Point2f& c : corners) {
+    const std::optional<Eigen::Vector3d> xyz = liftToNormalized(*camera_, c);
+    if (!xyz) continue;
+    Track tr;
+    tr.id = next_id_++;
+    tr.track_count = 1;
+    tr.uv_px = c;
+    tr.xyz = *xyz;
+    tr.prev_xyz = *xyz;
+    tr.has_prev = false;
+    tracks_.push_back(tr);
+    ++timings_.detected;
+  }
+  // Reference of the next F-test: this image.
+  for (Track& tr : tracks_) {
+    const std::optional<cv::Point2f> v = virtualPx(tr.xyz);
+    tr.ref_valid = v.has_value();
+    if (v) tr.ref_virtual_px = *v;
+  }
+}
+
+}  // namespace vins::tracker
