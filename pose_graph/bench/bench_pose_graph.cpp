@@ -1,0 +1,261 @@
+// vins_pose_graph_bench: costs of the loop-detection front end on one core, and memory per
+// keyframe.
+//
+//   vins_pose_graph_bench [--vocabulary FILE] [--images DIR] [--keyframes 1000]
+//   vins_pose_graph_bench [--vocabulary FILE] --retrieval DB_DIR QUERY_DIR
+//
+// Default mode: every PNG under DIR (default: the real EuRoC snippet in ../shared/data) is a
+// keyframe image: 150 Shi-Tomasi corners stand for the estimator's window features (not timed).
+// Timed per keyframe: descriptor extraction (BRIEF of the window points + 500 FAST corners), BoW
+// transform (with the direct index), the database query (4 results) on a database of
+// --keyframes keyframes (the images re-used with integer shifts so that no two are equal),
+// brute-force and direct-index matching of a query's window descriptors against an old
+// keyframe, and the 2D-2D verification. Prints median and 95th percentile.
+//
+// Retrieval mode: images of DB_DIR and QUERY_DIR are paired by sorted order (the same places,
+// e.g. from vins_pg_render_views with and without --jitter); prints recall@1 (the query's own
+// place ranked first) and the mean best and second scores.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <memory>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
+
+#include "vins/camera_models/pinhole_camera.h"
+#include "vins/pose_graph/keyframe_database.h"
+#include "vins/pose_graph/loop_detector.h"
+#include "vins/pose_graph/vocabulary.h"
+
+namespace fs = std::filesystem;
+using namespace vins::pose_graph;  // NOLINT: a program, not a header
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+std::vector<fs::path> pngs(const fs::path& dir) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file() && e.path().extension() == ".png") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+struct Stats {
+  double median = 0.0, p95 = 0.0, mean = 0.0;
+};
+Stats stats(std::vector<double> v) {
+  Stats s;
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.median = v[v.size() / 2];
+  s.p95 = v[std::min(v.size() - 1, static_cast<size_t>(0.95 * static_cast<double>(v.size())))];
+  for (double x : v) s.mean += x;
+  s.mean /= static_cast<double>(v.size());
+  return s;
+}
+void row(const char* name, const std::vector<double>& ms) {
+  const Stats s = stats(ms);
+  std::printf("%-52s %9.3f %9.3f %9.3f %7zu\n", name, s.median, s.p95, s.mean, ms.size());
+}
+
+vins::camera_models::CameraPtr eurocCam0() {
+  vins::camera_models::PinholeParams p;
+  p.camera_name = "cam0";
+  p.image_width = 752;
+  p.image_height = 480;
+  p.k1 = -0.28340811;
+  p.k2 = 0.07395907;
+  p.p1 = 0.00019359;
+  p.p2 = 1.76187114e-05;
+  p.fx = 458.654;
+  p.fy = 457.296;
+  p.cx = 367.215;
+  p.cy = 248.375;
+  return std::make_shared<vins::camera_models::PinholeCamera>(p);
+}
+
+std::vector<cv::Point2f> windowCorners(const cv::Mat& img) {
+  std::vector<cv::Point2f> pts;
+  cv::goodFeaturesToTrack(img, pts, 150, 0.01, 30);
+  return pts;
+}
+
+int retrieval(const Vocabulary& voc, const fs::path& db_dir, const fs::path& query_dir) {
+  const auto db_files = pngs(db_dir), q_files = pngs(query_dir);
+  if (db_files.empty() || db_files.size() != q_files.size()) {
+    std::fprintf(stderr, "retrieval: %zu database and %zu query images (need equal, > 0)\n",
+                 db_files.size(), q_files.size());
+    return 1;
+  }
+  auto bowOf = [&](const fs::path& f) {
+    const cv::Mat img = cv::imread(f.string(), cv::IMREAD_GRAYSCALE);
+    BowVector bow;
+    voc.transform(extractKeyframeFeatures(img, windowCorners(img)).allDescriptors(), &bow);
+    return bow;
+  };
+  auto voc_ptr = std::make_shared<const Vocabulary>(voc);
+  KeyframeDatabase db(voc_ptr);
+  for (size_t i = 0; i < db_files.size(); ++i) {
+    BowVector bow = bowOf(db_files[i]);
+    db.add(static_cast<int>(i), std::move(bow), {});
+  }
+  int hits = 0;
+  double best = 0.0, second = 0.0;
+  for (size_t i = 0; i < q_files.size(); ++i) {
+    const auto r = db.query(bowOf(q_files[i]), 2, 1 << 30);
+    if (!r.empty() && r[0].keyframe_index == static_cast<int>(i)) ++hits;
+    if (!r.empty()) best += r[0].score;
+    if (r.size() > 1) second += r[1].score;
+  }
+  const double n = static_cast<double>(q_files.size());
+  std::printf(
+      "retrieval k=%d L=%d (%zu words): recall@1 %.3f (%d/%zu), mean best %.3f, "
+      "mean second %.3f\n",
+      voc.branching(), voc.levels(), voc.numWords(), hits / n, hits, q_files.size(), best / n,
+      second / n);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string voc_path = VINS_POSE_GRAPH_VOCABULARY;
+  std::string images = std::string(VINS_SHARED_DATA_DIR) + "/euroc_micro_v1_01/mav0/cam0/data";
+  std::string retrieval_db, retrieval_q;
+  int num_keyframes = 1000;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--vocabulary" && i + 1 < argc) {
+      voc_path = argv[++i];
+    } else if (a == "--images" && i + 1 < argc) {
+      images = argv[++i];
+    } else if (a == "--keyframes" && i + 1 < argc) {
+      num_keyframes = std::atoi(argv[++i]);
+    } else if (a == "--retrieval" && i + 2 < argc) {
+      retrieval_db = argv[++i];
+      retrieval_q = argv[++i];
+    } else {
+      std::fprintf(stderr,
+                   "usage: vins_pose_graph_bench [--vocabulary FILE] [--images DIR] "
+                   "[--keyframes N] | [--vocabulary FILE] --retrieval DB_DIR QUERY_DIR\n");
+      return 2;
+    }
+  }
+  try {
+    cv::setNumThreads(1);
+    auto t0 = Clock::now();
+    auto voc = std::make_shared<const Vocabulary>(Vocabulary::load(voc_path));
+    const double load_ms = msSince(t0);
+    std::printf("vocabulary %s: k=%d L=%d, %zu nodes, %zu words, %ju bytes, loaded in %.1f ms\n",
+                voc_path.c_str(), voc->branching(), voc->levels(), voc->numNodes(), voc->numWords(),
+                static_cast<uintmax_t>(fs::file_size(voc_path)), load_ms);
+    if (!retrieval_db.empty()) return retrieval(*voc, retrieval_db, retrieval_q);
+
+    const auto files = pngs(images);
+    if (files.empty()) {
+      std::fprintf(stderr, "no PNG images under %s\n", images.c_str());
+      return 1;
+    }
+    std::vector<cv::Mat> imgs;
+    for (const auto& f : files) imgs.push_back(cv::imread(f.string(), cv::IMREAD_GRAYSCALE));
+    std::printf("%zu images from %s, database of %d keyframes\n\n", imgs.size(), images.c_str(),
+                num_keyframes);
+
+    const int direct_level = 2;
+    std::vector<double> t_extract, t_bow, t_query, t_brute, t_direct, t_verify2d;
+    std::vector<LoopKeyframe> keyframes;
+    keyframes.reserve(static_cast<size_t>(num_keyframes));
+    KeyframeDatabase db(voc, direct_level);
+    size_t kf_bytes = 0, db_bytes = 0, n_window = 0, n_fast = 0, n_words = 0;
+    for (int k = 0; k < num_keyframes; ++k) {
+      const cv::Mat& base = imgs[static_cast<size_t>(k) % imgs.size()];
+      // A distinct image per keyframe: shift by (s, s/2) px, s grows every pass over the images.
+      const int s = 2 * (k / static_cast<int>(imgs.size()));
+      cv::Mat img = base;
+      if (s > 0) {
+        cv::Mat shifted;
+        cv::copyMakeBorder(
+            base(cv::Rect(s % 40, (s / 2) % 20, base.cols - s % 40, base.rows - (s / 2) % 20)),
+            shifted, 0, (s / 2) % 20, 0, s % 40, cv::BORDER_REFLECT_101);
+        img = shifted;
+      }
+      const std::vector<cv::Point2f> window = windowCorners(img);
+      t0 = Clock::now();
+      KeyframeFeatures f = extractKeyframeFeatures(img, window);
+      t_extract.push_back(msSince(t0));
+      LoopKeyframe kf;
+      kf.index = k;
+      kf.features = std::move(f);
+      t0 = Clock::now();
+      voc->transform(kf.features.allDescriptors(), &kf.bow, &kf.direct, direct_level);
+      t_bow.push_back(msSince(t0));
+      n_window += kf.features.numWindow();
+      n_fast += kf.features.numFast();
+      n_words += kf.bow.size();
+      const size_t entry = db.add(k, kf.bow, kf.direct);
+      db_bytes += db.entryMemoryBytes(entry);
+      kf_bytes += kf.features.memoryBytes();
+      keyframes.push_back(std::move(kf));
+    }
+    // Queries against the full database (all keyframes older than the query by 50).
+    for (int k = 0; k < num_keyframes; k += std::max(1, num_keyframes / 200)) {
+      t0 = Clock::now();
+      const LoopCandidate c =
+          findLoopCandidate(db, num_keyframes + 50, keyframes[static_cast<size_t>(k)].bow, {});
+      t_query.push_back(msSince(t0));
+      if (c.results.empty()) std::fprintf(stderr, "query %d: no result\n", k);
+    }
+    const LoopVerifier verifier(eurocCam0(), Eigen::Isometry3d::Identity());
+    const size_t n_img = imgs.size();
+    for (size_t k = 0; k + n_img < keyframes.size() && k < 200; ++k) {
+      const LoopKeyframe& q = keyframes[k + n_img];  // same image, shifted: a true pair
+      const LoopKeyframe& o = keyframes[k];
+      const auto old_desc = o.features.allDescriptors();
+      t0 = Clock::now();
+      const auto brute = matchDescriptors(q.features.window_descriptors, old_desc, 80);
+      t_brute.push_back(msSince(t0));
+      t0 = Clock::now();
+      const auto direct =
+          matchDescriptorsDirect(q.features.window_descriptors, q.direct, old_desc, o.direct, 80);
+      t_direct.push_back(msSince(t0));
+      t0 = Clock::now();
+      const LoopVerification v = verifier.verify2d(q, o);
+      t_verify2d.push_back(msSince(t0));
+      (void)brute;
+      (void)direct;
+      (void)v;
+    }
+    std::printf("%-52s %9s %9s %9s %7s\n", "[ms]", "median", "p95", "mean", "n");
+    row("describe keyframe (BRIEF window + 500 FAST)", t_extract);
+    row("BoW transform (+ direct index, level 2)", t_bow);
+    char name[96];
+    std::snprintf(name, sizeof(name), "database query (%d keyframes, 4 results)", num_keyframes);
+    row(name, t_query);
+    row("match window vs old, brute force", t_brute);
+    row("match window vs old, direct index", t_direct);
+    row("2D-2D verification (match + F RANSAC)", t_verify2d);
+    const double n = static_cast<double>(num_keyframes);
+    std::printf("\nper keyframe: %.0f window + %.0f FAST points, %.0f words\n", n_window / n,
+                n_fast / n, n_words / n);
+    std::printf(
+        "memory per keyframe: features (pixels, ids, descriptors) %.1f kB, BoW + direct "
+        "index + postings %.1f kB, total %.1f kB (3-D window points add 24 B each)\n",
+        kf_bytes / n / 1024.0, db_bytes / n / 1024.0, (kf_bytes + db_bytes) / n / 1024.0);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vins_pose_graph_bench: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

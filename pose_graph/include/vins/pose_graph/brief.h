@@ -1,0 +1,88 @@
+#pragma once
+/// @file
+/// @brief BRIEF binary descriptors (Calonder et al., "BRIEF: Binary Robust Independent Elementary
+/// Features", ECCV 2010) and the FAST corners the pose graph describes.
+///
+/// A descriptor is 256 intensity tests on a smoothed image: bit i is 1 when
+/// I_s(p + a_i) < I_s(p + b_i), with the offset pairs (a_i, b_i) drawn once, deterministically,
+/// from the isotropic Gaussian of the BRIEF paper's sampling strategy G II: every coordinate
+/// ~ N(0, S^2 / 25) for a patch of side S = 48 px (sigma = 9.6 px), re-drawn when it falls outside
+/// the patch (|offset| > 23 px) or when the two points of a pair coincide. The Gaussian comes from
+/// std::mt19937 (whose output the C++ standard fixes) through our own Box-Muller transform (the
+/// standard library's distributions differ between implementations), so the table is identical on
+/// every platform; its checksum is briefPatternChecksum().
+///
+/// Smoothing: a 9 x 9 Gaussian kernel with sigma 2 px (as the BRIEF paper recommends), border
+/// reflected (cv::BORDER_REFLECT_101). A keypoint is described at its nearest pixel; points closer
+/// than kBriefMaxOffsetPx = 23 px to the image border (so that some test would leave the image)
+/// are dropped: describe() returns false for them.
+
+#include <array>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <vector>
+
+namespace vins::pose_graph {
+
+/// @brief 256 test bits, bit i in word i / 64 at position i % 64.
+using BriefDescriptor = std::array<uint64_t, 4>;
+
+constexpr int kBriefBits = 256;
+constexpr int kBriefPatchSizePx = 48;  ///< S: side of the patch the tests are drawn in
+constexpr int kBriefMaxOffsetPx = 23;  ///< largest |offset| of a test point (S / 2 - 1)
+
+/// @brief Number of differing bits (popcount of the XOR).
+inline int hammingDistance(const BriefDescriptor& a, const BriefDescriptor& b) {
+  return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) +
+         __builtin_popcountll(a[2] ^ b[2]) + __builtin_popcountll(a[3] ^ b[3]);
+}
+
+/// @brief One intensity test: compares the pixels at offsets (ax, ay) and (bx, by).
+struct BriefTest {
+  int8_t ax, ay, bx, by;
+};
+
+/// @brief The fixed test pattern (generated on first use, see the file comment).
+const std::array<BriefTest, kBriefBits>& briefPattern();
+/// @brief FNV-1a (64 bit) of the pattern bytes ax, ay, bx, by of test 0, 1, ... 255.
+uint64_t briefPatternChecksum();
+
+/// @brief Smoothing applied before the tests.
+struct BriefParams {
+  double smoothing_sigma_px = 2.0;  ///< Gaussian sigma [px]
+  int smoothing_kernel_px = 9;      ///< odd kernel side [px]
+};
+
+/// @brief Computes BRIEF descriptors on a smoothed mono8 image.
+class BriefExtractor {
+ public:
+  /// @brief Throws std::invalid_argument on a non-positive sigma or an even or non-positive kernel.
+  explicit BriefExtractor(const BriefParams& params = {});
+
+  /// @brief The smoothed copy of @p image (CV_8UC1, non-empty; throws std::invalid_argument else).
+  cv::Mat smooth(const cv::Mat& image) const;
+  /// @brief True when every test around the nearest pixel of @p px lies in a @p width x @p height
+  /// image.
+  static bool inBounds(const cv::Point2f& px, int width, int height);
+  /// @brief Describes @p px on the smoothed image; false (and @p out untouched) when the point is
+  /// out of bounds (see inBounds()).
+  bool describe(const cv::Mat& smoothed, const cv::Point2f& px, BriefDescriptor* out) const;
+
+  const BriefParams& params() const { return params_; }
+
+ private:
+  BriefParams params_;
+};
+
+/// @brief FAST corner detection (cv::FAST, non-maximum suppression) as the pose graph uses it.
+struct FastParams {
+  int threshold = 20;     ///< FAST intensity threshold (the original's fast_th)
+  int max_corners = 500;  ///< keep the strongest this many (0: keep all)
+};
+
+/// @brief FAST corners of @p image (CV_8UC1) at least kBriefMaxOffsetPx from the border, the
+/// strongest @p params.max_corners of them; order: response descending, then row, then column
+/// (deterministic).
+std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParams& params = {});
+
+}  // namespace vins::pose_graph

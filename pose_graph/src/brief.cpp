@@ -1,0 +1,140 @@
+#include "vins/pose_graph/brief.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <stdexcept>
+
+namespace vins::pose_graph {
+namespace {
+
+/// Seed of the test pattern. Changing it changes every descriptor and invalidates every trained
+/// vocabulary: vocabulary files store briefPatternChecksum() and refuse to load under another.
+constexpr uint32_t kPatternSeed = 0x5EED0B1Eu;
+
+/// Uniform in (0, 1) from one 32-bit draw: (x + 0.5) / 2^32.
+double uniformOpen(std::mt19937& rng) { return (static_cast<double>(rng()) + 0.5) / 4294967296.0; }
+
+/// One N(0, sigma^2) coordinate rounded to a pixel offset, re-drawn until |offset| <= max.
+/// Box-Muller (cosine branch only, so each value costs two draws: simple and reproducible).
+int drawOffset(std::mt19937& rng, double sigma) {
+  constexpr double kTwoPi = 6.283185307179586476925;
+  for (;;) {
+    const double u1 = uniformOpen(rng);
+    const double u2 = uniformOpen(rng);
+    const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPi * u2);
+    const long v = std::lround(sigma * z);
+    if (v >= -kBriefMaxOffsetPx && v <= kBriefMaxOffsetPx) return static_cast<int>(v);
+  }
+}
+
+std::array<BriefTest, kBriefBits> makePattern() {
+  std::mt19937 rng(kPatternSeed);
+  const double sigma = kBriefPatchSizePx / 5.0;  // G II: variance S^2 / 25
+  std::array<BriefTest, kBriefBits> pattern{};
+  for (BriefTest& t : pattern) {
+    for (;;) {
+      const int ax = drawOffset(rng, sigma), ay = drawOffset(rng, sigma);
+      const int bx = drawOffset(rng, sigma), by = drawOffset(rng, sigma);
+      if (ax == bx && ay == by) continue;  // a pixel compared with itself carries no information
+      t = BriefTest{static_cast<int8_t>(ax), static_cast<int8_t>(ay), static_cast<int8_t>(bx),
+                    static_cast<int8_t>(by)};
+      break;
+    }
+  }
+  return pattern;
+}
+
+}  // namespace
+
+const std::array<BriefTest, kBriefBits>& briefPattern() {
+  static const std::array<BriefTest, kBriefBits> pattern = makePattern();
+  return pattern;
+}
+
+uint64_t briefPatternChecksum() {
+  uint64_t h = 14695981039346656037ull;  // FNV-1a 64 offset basis
+  auto mix = [&h](int8_t v) {
+    h ^= static_cast<uint8_t>(v);
+    h *= 1099511628211ull;  // FNV prime
+  };
+  for (const BriefTest& t : briefPattern()) {
+    mix(t.ax);
+    mix(t.ay);
+    mix(t.bx);
+    mix(t.by);
+  }
+  return h;
+}
+
+BriefExtractor::BriefExtractor(const BriefParams& params) : params_(params) {
+  if (!(params_.smoothing_sigma_px > 0.0)) {
+    throw std::invalid_argument("BriefExtractor: smoothing_sigma_px must be > 0");
+  }
+  if (params_.smoothing_kernel_px <= 0 || params_.smoothing_kernel_px % 2 == 0) {
+    throw std::invalid_argument("BriefExtractor: smoothing_kernel_px must be odd and > 0");
+  }
+}
+
+cv::Mat BriefExtractor::smooth(const cv::Mat& image) const {
+  if (image.empty() || image.type() != CV_8UC1) {
+    throw std::invalid_argument("BriefExtractor::smooth: expected a non-empty CV_8UC1 image");
+  }
+  cv::Mat out;
+  const cv::Size ksize(params_.smoothing_kernel_px, params_.smoothing_kernel_px);
+  cv::GaussianBlur(image, out, ksize, params_.smoothing_sigma_px, params_.smoothing_sigma_px,
+                   cv::BORDER_REFLECT_101);
+  return out;
+}
+
+bool BriefExtractor::inBounds(const cv::Point2f& px, int width, int height) {
+  if (!std::isfinite(px.x) || !std::isfinite(px.y)) return false;
+  const long x = std::lround(px.x), y = std::lround(px.y);
+  return x >= kBriefMaxOffsetPx && y >= kBriefMaxOffsetPx && x < width - kBriefMaxOffsetPx &&
+         y < height - kBriefMaxOffsetPx;
+}
+
+bool BriefExtractor::describe(const cv::Mat& smoothed, const cv::Point2f& px,
+                              BriefDescriptor* out) const {
+  if (!inBounds(px, smoothed.cols, smoothed.rows)) return false;
+  const int x = static_cast<int>(std::lround(px.x)), y = static_cast<int>(std::lround(px.y));
+  const auto& pattern = briefPattern();
+  BriefDescriptor d{0, 0, 0, 0};
+  for (int i = 0; i < kBriefBits; ++i) {
+    const BriefTest& t = pattern[i];
+    const uint8_t a = smoothed.at<uint8_t>(y + t.ay, x + t.ax);
+    const uint8_t b = smoothed.at<uint8_t>(y + t.by, x + t.bx);
+    if (a < b) d[i >> 6] |= (uint64_t{1} << (i & 63));
+  }
+  *out = d;
+  return true;
+}
+
+std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParams& params) {
+  if (image.empty() || image.type() != CV_8UC1) {
+    throw std::invalid_argument("detectFastCorners: expected a non-empty CV_8UC1 image");
+  }
+  std::vector<cv::KeyPoint> keypoints;
+  cv::FAST(image, keypoints, params.threshold, /*nonmaxSuppression=*/true);
+  keypoints.erase(std::remove_if(keypoints.begin(), keypoints.end(),
+                                 [&](const cv::KeyPoint& k) {
+                                   return !BriefExtractor::inBounds(k.pt, image.cols, image.rows);
+                                 }),
+                  keypoints.end());
+  std::sort(keypoints.begin(), keypoints.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
+    if (a.response != b.response) return a.response > b.response;
+    if (a.pt.y != b.pt.y) return a.pt.y < b.pt.y;
+    return a.pt.x < b.pt.x;
+  });
+  if (params.max_corners > 0 && static_cast<int>(keypoints.size()) > params.max_corners) {
+    keypoints.resize(static_cast<size_t>(params.max_corners));
+  }
+  std::vector<cv::Point2f> out;
+  out.reserve(keypoints.size());
+  for (const cv::KeyPoint& k : keypoints) out.push_back(k.pt);
+  return out;
+}
+
+}  // namespace vins::pose_graph

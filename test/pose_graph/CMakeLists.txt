@@ -1,0 +1,23 @@
+# Pose-graph tests: BRIEF pattern and descriptors, vocabulary training / file round trip /
+# retrieval on rendered views, the keyframe database and loop-candidate rule, geometric
+# verification (PnP against rendered ground truth), and the real EuRoC loop pairs.
+vins_add_gtest(vins_pose_graph_test
+  SOURCES
+    test_brief.cpp
+    test_vocabulary.cpp
+    test_database.cpp
+    test_verification.cpp
+    test_real_loop_pairs.cpp
+  LIBS vins_pose_graph vins_render vins_test_common opencv_imgproc opencv_imgcodecs)
+target_include_directories(vins_pose_graph_test PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/render)
+target_compile_definitions(vins_pose_graph_test PRIVATE
+  VINS_POSE_GRAPH_VOCABULARY="${VINS_POSE_GRAPH_VOCABULARY}"
+  VINS_EUROC_CONFIG="${PROJECT_SOURCE_DIR}/config/euroc/euroc_config.yaml")
+
+# vins_pg_render_views --out DIR: rendered training images for vins_train_vocabulary.
+add_executable(vins_pg_render_views tools/render_training_views.cpp)
+target_link_libraries(vins_pg_render_views PRIVATE vins_render vins_pose_graph opencv_imgcodecs
+  opencv_imgproc)
+target_include_directories(vins_pg_render_views PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/render)

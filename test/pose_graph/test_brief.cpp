@@ -1,0 +1,167 @@
+// BRIEF: the fixed test pattern, descriptor stability under integer shifts, distinctiveness, the
+// border rule and FAST selection.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <set>
+
+#include "pose_graph_test_helpers.h"
+#include "vins/pose_graph/brief.h"
+#include "vins/pose_graph/keyframe_features.h"
+
+namespace vins::pose_graph {
+namespace {
+
+/// Golden checksum of the pattern: changing the generator, its seed or its Box-Muller changes
+/// every descriptor and invalidates the shipped vocabulary.
+constexpr uint64_t kGoldenPatternChecksum = 0xac414f50a65b705full;
+
+const cv::Mat& renderedImage() {
+  static const cv::Mat img = [] {
+    auto scene = std::make_shared<render::Scene>(render::SceneParams{});
+    render::RendererOptions ro;
+    ro.supersampling = 1;
+    const render::Renderer r(scene, vins_render_test::eurocCam0(), ro);
+    return r.render(vins_render_test::lookPose(Eigen::Vector3d(0.0, 0.0, 1.5), 0.4, 0.1));
+  }();
+  return img;
+}
+
+TEST(BriefPattern, ChecksumIsGolden) {
+  EXPECT_EQ(briefPatternChecksum(), kGoldenPatternChecksum)
+      << std::hex << "actual 0x" << briefPatternChecksum();
+}
+
+TEST(BriefPattern, GaussianInsideThePatchWithoutDegenerateTests) {
+  double sum = 0.0, sum2 = 0.0;
+  std::set<std::array<int, 4>> distinct;
+  for (const BriefTest& t : briefPattern()) {
+    for (int v : {t.ax, t.ay, t.bx, t.by}) {
+      EXPECT_LE(std::abs(v), kBriefMaxOffsetPx);
+      sum += v;
+      sum2 += v * v;
+    }
+    EXPECT_FALSE(t.ax == t.bx && t.ay == t.by);
+    distinct.insert({t.ax, t.ay, t.bx, t.by});
+  }
+  const double n = 4.0 * kBriefBits;
+  const double mean = sum / n;
+  const double sigma = std::sqrt(sum2 / n - mean * mean);
+  EXPECT_NEAR(mean, 0.0, 1.0);
+  // sigma of N(0, 48^2/25) = 9.6, a little less after re-drawing beyond +-23.
+  EXPECT_GT(sigma, 8.5);
+  EXPECT_LT(sigma, 10.0);
+  EXPECT_GE(distinct.size(), 250u);
+}
+
+TEST(Brief, HammingDistanceCountsBits) {
+  const BriefDescriptor a{0, 0, 0, 0};
+  const BriefDescriptor b{0xFFull, 1ull << 63, 0, ~0ull};
+  EXPECT_EQ(hammingDistance(a, a), 0);
+  EXPECT_EQ(hammingDistance(a, b), 8 + 1 + 64);
+  EXPECT_EQ(hammingDistance(b, a), hammingDistance(a, b));
+}
+
+TEST(Brief, IntegerShiftKeepsDescriptors) {
+  const cv::Mat& img = renderedImage();
+  const int dx = 7, dy = 4;
+  // shifted(y, x) = img(y + dy, x + dx): the point p of img is at p - (dx, dy) in shifted.
+  const cv::Mat shifted = img(cv::Rect(dx, dy, img.cols - dx, img.rows - dy)).clone();
+  cv::Mat noisy = shifted.clone();
+  cv::RNG rng(3);
+  cv::Mat noise(noisy.size(), CV_16SC1);
+  rng.fill(noise, cv::RNG::NORMAL, 0, 3);
+  noisy.convertTo(noisy, CV_16SC1);
+  noisy = noisy + noise;
+  noisy.convertTo(noisy, CV_8UC1);
+
+  const BriefExtractor ex;
+  const cv::Mat s1 = ex.smooth(img), s2 = ex.smooth(shifted), s3 = ex.smooth(noisy);
+  const std::vector<cv::Point2f> corners = detectFastCorners(img);
+  ASSERT_GT(corners.size(), 200u);
+  int compared = 0, max_exact = 0;
+  double sum_noisy = 0.0;
+  for (const cv::Point2f& p : corners) {
+    // stay clear of the border, where the reflected smoothing border differs
+    if (p.x < 40 || p.y < 40 || p.x > img.cols - 40 || p.y > img.rows - 40) continue;
+    BriefDescriptor d1, d2, d3;
+    const cv::Point2f q(p.x - dx, p.y - dy);
+    ASSERT_TRUE(ex.describe(s1, p, &d1));
+    ASSERT_TRUE(ex.describe(s2, q, &d2));
+    ASSERT_TRUE(ex.describe(s3, q, &d3));
+    max_exact = std::max(max_exact, hammingDistance(d1, d2));
+    sum_noisy += hammingDistance(d1, d3);
+    ++compared;
+  }
+  ASSERT_GT(compared, 100);
+  EXPECT_EQ(max_exact, 0);  // the same pixels: the same bits
+  EXPECT_LT(sum_noisy / compared, 25.0) << "sensor noise sigma 3 should flip few bits";
+}
+
+TEST(Brief, DifferentPointsDifferByAboutHalfTheBits) {
+  const cv::Mat& img = renderedImage();
+  const BriefExtractor ex;
+  const cv::Mat s = ex.smooth(img);
+  const std::vector<cv::Point2f> corners = detectFastCorners(img);
+  std::vector<BriefDescriptor> d;
+  std::vector<cv::Point2f> pts;
+  for (const cv::Point2f& p : corners) {
+    BriefDescriptor x;
+    ASSERT_TRUE(ex.describe(s, p, &x));
+    d.push_back(x);
+    pts.push_back(p);
+  }
+  double sum = 0.0;
+  int n = 0, close = 0;
+  for (size_t i = 0; i < d.size(); ++i) {
+    for (size_t j = i + 1; j < d.size(); ++j) {
+      if (std::hypot(pts[i].x - pts[j].x, pts[i].y - pts[j].y) < 60.0) continue;  // no overlap
+      const int h = hammingDistance(d[i], d[j]);
+      sum += h;
+      close += h < 80 ? 1 : 0;
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 10000);
+  EXPECT_GT(sum / n, 110.0);
+  EXPECT_LT(sum / n, 140.0);
+  EXPECT_LT(static_cast<double>(close) / n, 0.02) << "unrelated points matching below 80 bits";
+}
+
+TEST(Brief, BorderPointsAreDropped) {
+  const int w = 100, h = 80;
+  EXPECT_FALSE(BriefExtractor::inBounds({22.0f, 40.0f}, w, h));
+  EXPECT_TRUE(BriefExtractor::inBounds({23.0f, 40.0f}, w, h));
+  EXPECT_TRUE(BriefExtractor::inBounds({22.6f, 40.0f}, w, h));  // nearest pixel 23
+  EXPECT_TRUE(BriefExtractor::inBounds({76.0f, 56.0f}, w, h));
+  EXPECT_FALSE(BriefExtractor::inBounds({77.0f, 40.0f}, w, h));
+  EXPECT_FALSE(BriefExtractor::inBounds({40.0f, 57.0f}, w, h));
+  EXPECT_FALSE(BriefExtractor::inBounds({NAN, 40.0f}, w, h));
+
+  const cv::Mat& img = renderedImage();
+  const std::vector<cv::Point2f> window = {
+      {10.0f, 100.0f}, {300.0f, 200.0f}, {740.0f, 30.0f}, {400.0f, 470.0f}, {500.0f, 300.0f}};
+  const KeyframeFeatures f = extractKeyframeFeatures(img, window);
+  ASSERT_EQ(f.window_ids, (std::vector<int>{1, 4}));
+  EXPECT_EQ(f.window_px[1], window[4]);
+  EXPECT_EQ(f.window_descriptors.size(), 2u);
+  EXPECT_EQ(f.numFast(), 500u);
+  EXPECT_EQ(f.allDescriptors().size(), 502u);
+}
+
+TEST(Brief, FastKeepsTheStrongestInBounds) {
+  const cv::Mat& img = renderedImage();
+  const std::vector<cv::Point2f> all = detectFastCorners(img, FastParams{20, 0});
+  const std::vector<cv::Point2f> best = detectFastCorners(img, FastParams{20, 500});
+  ASSERT_GT(all.size(), 500u);
+  ASSERT_EQ(best.size(), 500u);
+  for (size_t i = 0; i < best.size(); ++i) EXPECT_EQ(best[i], all[i]);
+  for (const cv::Point2f& p : all) EXPECT_TRUE(BriefExtractor::inBounds(p, img.cols, img.rows));
+  EXPECT_EQ(detectFastCorners(img), best);  // deterministic
+  EXPECT_THROW(detectFastCorners(cv::Mat()), std::invalid_argument);
+  EXPECT_THROW(BriefExtractor(BriefParams{2.0, 8}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vins::pose_graph
