@@ -1,4 +1,5 @@
 // Tests of FeatureTracker as a whole on analytic blob images.
+#include "vins_test/temp_dir.h"
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -267,7 +268,7 @@ TEST(FeatureTracker, MaskKeepsPointsOutOfTheBlackArea) {
 
 TEST(FeatureTracker, FisheyeMaskIsReadFromTheConfiguredFile) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "vins_ft_mask_test";
+  const fs::path dir = vins_test::uniqueTempPath("vins_ft_mask_test");
   fs::create_directories(dir);
   cv::Mat mask(kRows, kCols, CV_8UC1, cv::Scalar(0));
   cv::circle(mask, cv::Point(kCols / 2, kRows / 2), 200, cv::Scalar(255), cv::FILLED);

@@ -30,7 +30,7 @@ vins_add_gtest(vins_sim_test
   LIBS vins_sim vins_test_common)
 
 vins_add_gtest(vins_sim_sequence_test SOURCES test_sequence.cpp
-  LIBS vins_sim_sequence vins_estimator opencv_imgcodecs)
+  LIBS vins_sim_sequence vins_estimator vins_test_common opencv_imgcodecs)
 
 # scripts/asl_to_rosbag.py end to end on a generated sequence (Python, the project's venv).
 add_test(NAME sim_asl_to_rosbag

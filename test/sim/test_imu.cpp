@@ -1,3 +1,4 @@
+#include "vins_test/temp_dir.h"
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -189,7 +190,7 @@ TEST(SimEurocIo, WritesExactHeadersAndRoundTrips) {
   params.seed = 9;
   const ImuSimulation imu = synthesizeImu(traj.spline, traj.start_ns, traj.end_ns, params);
   const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / "vins_sim_test_euroc_io";
+      vins_test::uniqueTempPath("vins_sim_test_euroc_io");
   std::filesystem::remove_all(dir);
   writeEurocImuFolder(dir.string(), traj.spline, imu, params);
 
@@ -255,7 +256,7 @@ TEST(SimEurocIo, ReadsTheRealFilesAndRejectsMalformedOnes) {
   EXPECT_NEAR(static_cast<double>(tum.front().t_ns - v2.front().t_ns), 0.0, 1e4);
   EXPECT_LT(tum.front().q_w_b.angularDistance(v2.front().q_w_b), 1e-5);
 
-  const std::filesystem::path bad = std::filesystem::temp_directory_path() / "vins_sim_bad.csv";
+  const std::filesystem::path bad = vins_test::uniqueTempPath("vins_sim_bad.csv");
   {
     std::ofstream o(bad.string());
     o << "#timestamp [ns],w,w,w,a,a,a\n1,0,0,0,0,0,9.81\n2,0,0,x,0,0,9.81\n";

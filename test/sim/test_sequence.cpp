@@ -1,5 +1,6 @@
 // The written EuRoC-style sequence: counts, stamps, formats, the vins config, and the geometry
 // of the files (ground-truth poses, T_BS and the camera) against the rendered depth maps.
+#include "vins_test/temp_dir.h"
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -57,7 +58,7 @@ Eigen::Isometry3d readTBS(const fs::path& sensor_yaml) {
 class GeneratedSequence : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / "vins_test_sequence");
+    dir_ = new fs::path(vins_test::uniqueTempPath("vins_test_sequence"));
     fs::remove_all(*dir_);
     SequenceOptions options;
     options.preset = "short";
@@ -199,7 +200,7 @@ TEST(SequenceLenses, FisheyeModelsAndRollingShutterWriteConsistentFiles) {
   for (const auto& [lens, model] :
        {std::pair{SimLens::kKannalaBrandt, camera_models::ModelType::kKannalaBrandt},
         std::pair{SimLens::kMei, camera_models::ModelType::kMei}}) {
-    const fs::path dir = fs::temp_directory_path() / "vins_test_sequence_lens";
+    const fs::path dir = vins_test::uniqueTempPath("vins_test_sequence_lens");
     fs::remove_all(dir);
     SequenceOptions options;
     options.preset = "fast";
