@@ -87,18 +87,19 @@ TEST(Preintegration, ZeroNoiseMatchesGroundTruth) {
   // Worst case over windows every 0.5 s of 11 s of each preset. Position within 1e-6 m over
   // 50 ms everywhere; rotation within 1e-8 rad over 50 ms needs 1 kHz on `short` and 2 kHz on
   // `fast` (the midpoint rule is second order: 200 Hz -> 1 kHz gains 25x). The bounds are about
-  // twice the measured values, so a first-order scheme or a lost sample fails them.
+  // twice the measured values, so a first-order scheme or a lost sample fails them (re-measured
+  // when the presets gained their 0.6-1.6 Hz position jitter, which raised the jerk).
   struct Case {
     const char* preset;
     double rate_hz, span_s, pos_m, rot_rad;
   };
   const Case cases[] = {
-      {"short", 200, 0.05, 1e-6, 2e-7},   {"short", 200, 0.1, 1e-7, 4e-7},
+      {"short", 200, 0.05, 1e-6, 2e-7},   {"short", 200, 0.1, 3.5e-7, 4e-7},
       {"short", 200, 1.0, 5e-6, 3e-6},    {"short", 1000, 0.05, 1e-6, 1e-8},
       {"short", 1000, 0.1, 1e-8, 1.5e-8}, {"short", 1000, 1.0, 2e-7, 1.5e-7},
-      {"fast", 200, 0.05, 1e-6, 7e-7},    {"fast", 200, 0.1, 1e-6, 1.5e-6},
+      {"fast", 200, 0.05, 1e-6, 7e-7},    {"fast", 200, 0.1, 3e-6, 1.5e-6},
       {"fast", 200, 1.0, 2.5e-5, 1.2e-5}, {"fast", 1000, 0.05, 1e-6, 3e-8},
-      {"fast", 1000, 0.1, 3e-8, 6e-8},    {"fast", 1000, 1.0, 1e-6, 5e-7},
+      {"fast", 1000, 0.1, 1.2e-7, 6e-8},    {"fast", 1000, 1.0, 1e-6, 5e-7},
       {"fast", 2000, 0.05, 1e-6, 1e-8},
   };
   for (const Case& c : cases) {
@@ -127,7 +128,7 @@ TEST(Preintegration, ZeroNoiseWithBiasesSubtractsThem) {
   const PreintegratedDelta truth = trueDelta(traj.spline.evaluateNs(imu.measured[0].t_ns),
                                              traj.spline.evaluateNs(imu.measured[n].t_ns),
                                              pre.sumDt());
-  EXPECT_LT((pre.alpha() - truth.alpha).norm(), 1e-6);
+  EXPECT_LT((pre.alpha() - truth.alpha).norm(), 2.5e-6);  // midpoint error at 200 Hz: 1.1e-6
   EXPECT_LT((pre.beta() - truth.beta).norm(), 2e-5);
   EXPECT_LT(logQ(truth.gamma.conjugate() * pre.gamma()).norm(), 1e-6);
   // Without subtracting them, the error is the bias effect (a negative control).

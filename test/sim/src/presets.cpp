@@ -111,6 +111,8 @@ struct ProceduralSpec {
   double target_speed;      // <= 0: keep the natural time scale (loop)
   double target_rate;
   double drift_m;           // loop: slow, non-periodic lap-to-lap drift amplitude
+  double jitter_m = 0.0;    // small fast position terms (0.6-1.6 Hz) like a MAV's, which vary
+                            // the acceleration within a window (scale observability)
 };
 
 void peaks(const Motion& m, double t0, double t1, double step, double* vmax, double* wmax,
@@ -133,6 +135,9 @@ SimTrajectory makeProcedural(const std::string& name, const ProceduralSpec& spec
   for (unsigned char c : name) name_hash = (name_hash ^ c) * 16777619u;
   std::seed_seq seq{seed, name_hash};
   std::mt19937 rng(seq);
+  // The jitter has its own stream, so that it leaves the rest of the motion as it was.
+  std::seed_seq jitter_seq{seed, name_hash, 0x6a697474u};
+  std::mt19937 jitter_rng(jitter_seq);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   const Hall hall;
   const Eigen::Vector3d lo = hall.min_m.array() + hall.margin_m;
@@ -144,8 +149,13 @@ SimTrajectory makeProcedural(const std::string& name, const ProceduralSpec& spec
   const double fb = spec.periodic ? 1.0 / spec.lap_s : 0.0;
   for (int a = 0; a < 3; ++a) {
     // Use 96 % of the room, minus the drift allowance; z a little less (floor/ceiling).
-    const double fill = (a == 2 ? 0.85 : 0.96) * half[a] - spec.drift_m;
+    const double fill = (a == 2 ? 0.85 : 0.96) * half[a] - spec.drift_m - spec.jitter_m;
     m.pos[a] = randomSines(rng, 3, fill, spec.pos_f_lo, spec.pos_f_hi, fb, a == 2 ? 3 : 2);
+    if (spec.jitter_m > 0.0) {
+      for (const auto& term : randomSines(jitter_rng, 3, spec.jitter_m, 0.6, 1.6).terms) {
+        m.pos[a].terms.push_back(term);
+      }
+    }
     m.pos[a].offset = center[a];
     if (spec.drift_m > 0.0) {
       m.pos[a].terms.emplace_back(spec.drift_m, 1.0 / spec.duration_s, 2.0 * kPi * uni(rng));
@@ -259,13 +269,15 @@ std::vector<std::string> presetNames() { return {"short", "loop", "fast", "mh01"
 SimTrajectory makePreset(const std::string& name, uint32_t seed,
                          const std::string& shared_data_dir) {
   if (name == "short") {
-    return makeProcedural(name, {20.0, false, 0.0, 0.06, 0.20, 0.05, 0.20, 1.2, 1.0, 0.0}, seed);
+    return makeProcedural(name, {20.0, false, 0.0, 0.06, 0.20, 0.05, 0.20, 1.2, 1.0, 0.0, 0.05},
+                          seed);
   }
   if (name == "loop") {
     return makeProcedural(name, {75.0, true, 25.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.08}, seed);
   }
   if (name == "fast") {
-    return makeProcedural(name, {40.0, false, 0.0, 0.08, 0.30, 0.08, 0.30, 2.5, 2.0, 0.0}, seed);
+    return makeProcedural(name, {40.0, false, 0.0, 0.08, 0.30, 0.08, 0.30, 2.5, 2.0, 0.0, 0.06},
+                          seed);
   }
   const std::filesystem::path gt_dir = std::filesystem::path(shared_data_dir) / "euroc_gt";
   if (name == "mh01") {
