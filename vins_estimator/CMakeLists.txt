@@ -2,16 +2,26 @@
 add_library(vins_estimator
   src/estimator_params.cpp
   src/pose_manifold.cpp
+  src/feature_manager.cpp
+  src/measurement_sync.cpp
+  src/estimator.cpp
+  src/estimator_init.cpp
+  src/window_optimizer.cpp
   src/preintegration.cpp
   src/imu_factor.cpp
   src/imu_propagator.cpp
   src/projection_factor.cpp
   src/marginalization.cpp
   src/marginalization_factor.cpp
+  src/initialization/relative_pose.cpp
+  src/initialization/global_sfm.cpp
+  src/initialization/visual_inertial_alignment.cpp
+  src/initialization/extrinsic_rotation.cpp
 )
 target_include_directories(vins_estimator PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(vins_estimator PUBLIC vins_camera_models Eigen3::Eigen Ceres::ceres)
+target_link_libraries(vins_estimator PUBLIC vins_camera_models vins_feature_tracker Eigen3::Eigen Ceres::ceres)
+target_link_libraries(vins_estimator PRIVATE opencv_core opencv_calib3d)
 install(TARGETS vins_estimator
   ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
   LIBRARY DESTINATION ${VINS_LIB_DESTINATION})

@@ -10,3 +10,11 @@ vins_add_gtest(vins_estimator_projection_test SOURCES test_projection_factor.cpp
   LIBS vins_estimator)
 vins_add_gtest(vins_estimator_marginalization_test SOURCES test_marginalization.cpp
   LIBS vins_estimator)
+vins_add_gtest(vins_estimator_feature_manager_test SOURCES test_feature_manager.cpp
+  LIBS vins_estimator)
+vins_add_gtest(vins_estimator_initialization_test
+  SOURCES test_initialization_alignment.cpp test_initialization_relative_pose.cpp
+    test_initialization_sfm.cpp test_initialization_extrinsic.cpp
+  LIBS vins_estimator vins_sim)
+vins_add_gtest(vins_estimator_sim_test SOURCES test_estimator_sim.cpp
+  LIBS vins_estimator vins_sim vins_sim_sequence)

@@ -68,6 +68,7 @@ EstimatorParams EstimatorParams::fromConfig(const ConfigReader& reader) {
 
   p.estimate_td = reader.getFlag("estimate_td");
   p.td_s = reader.getDouble("td");
+  p.image_height_px = reader.getInt("image_height");
   p.rolling_shutter = reader.getFlag("rolling_shutter");
   p.rolling_shutter_tr_s = reader.getDouble("rolling_shutter_tr");
 
@@ -103,6 +104,7 @@ void EstimatorParams::validate() const {
   requireInRange("g_norm", g_norm, 9.0, 10.5);
   requireInRange("td", td_s, -1.0, 1.0);
   requireInRange("rolling_shutter_tr", rolling_shutter_tr_s, 0.0, 1.0);
+  requireInRange("image_height", image_height_px, 1, 100000);
   requirePositive("visualize_camera_size", visualize_camera_size);
   requireInRange("window_size", window_size, 2, 100);
   requirePositive("virtual_focal_length", focal_length_px);
@@ -132,6 +134,7 @@ void EstimatorParams::print(std::ostream& os) const {
      << "  g_norm                " << g_norm << " m/s^2\n"
      << "  estimate_td           " << estimate_td << "\n"
      << "  td                    " << td_s << " s\n"
+     << "  image_height          " << image_height_px << " px\n"
      << "  rolling_shutter       " << rolling_shutter << "\n"
      << "  rolling_shutter_tr    " << rolling_shutter_tr_s << " s\n"
      << "  visualize_imu_forward " << visualize_imu_forward << "\n"

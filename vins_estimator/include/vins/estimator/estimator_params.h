@@ -42,6 +42,7 @@ struct EstimatorParams {
 
   bool estimate_td = false;  ///< `estimate_td`: estimate the camera-IMU time offset online
   double td_s = 0.0;         ///< `td`: initial offset [s]; image stamp + td = IMU-clock time
+  int image_height_px = 480;        ///< `image_height`: rows, for the rolling-shutter row time
   bool rolling_shutter = false;     ///< `rolling_shutter`
   double rolling_shutter_tr_s = 0.0;  ///< `rolling_shutter_tr`: readout time per frame [s]
 

@@ -1,0 +1,177 @@
+#pragma once
+// Feeds the Estimator with generated feature frames and IMU from a vins_sim trajectory:
+// landmarks on the hall's walls, floor and ceiling, projected through a virtual pinhole camera
+// (focal 460, 752x480) at the frame rate, with pixel noise; the IMU synthesized from the same
+// spline. No images, no tracker: the estimator's mathematics in isolation.
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <map>
+#include <random>
+#include <vector>
+
+#include "vins/estimator/estimator.h"
+#include "vins/sim/imu.h"
+#include "vins/sim/presets.h"
+#include "vins/sim/sequence.h"
+
+namespace vins_test {
+
+struct SimRunOptions {
+  std::string preset = "short";
+  double duration_s = 12.0;
+  double frame_rate_hz = 10.0;
+  double pixel_noise_px = 0.5;
+  bool imu_noise = true;
+  int num_landmarks = 1500;
+  int max_features = 150;
+  uint32_t seed = 1;
+  double accel_random_walk = 3.0e-3;  ///< EuRoC's ADIS16448 datasheet values by default
+  double gyro_random_walk = 1.9393e-05;
+};
+
+struct SimRunResult {
+  std::vector<vins::estimator::NavState> estimates;  ///< newest state after each tracked frame
+  std::vector<vins::sim::TrajectoryState> truth;     ///< ground truth at the same stamps
+  std::vector<Eigen::Vector3d> true_gyro_bias;
+  std::optional<int64_t> initialized_ns;
+  int64_t start_ns = 0;
+  int failures = 0;
+};
+
+/// Closed-form position + yaw alignment (4 DOF) of @p est onto @p gt; returns the RMSE [m].
+inline double ateRmsePosYaw(const std::vector<Eigen::Vector3d>& est,
+                            const std::vector<Eigen::Vector3d>& gt) {
+  const std::size_t n = est.size();
+  if (n < 3) return std::numeric_limits<double>::infinity();
+  Eigen::Vector3d me = Eigen::Vector3d::Zero(), mg = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    me += est[i];
+    mg += gt[i];
+  }
+  me /= static_cast<double>(n);
+  mg /= static_cast<double>(n);
+  double a = 0.0, b = 0.0;  // maximize sum g . Rz(yaw) e over the horizontal parts
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d e = est[i] - me, g = gt[i] - mg;
+    a += g.x() * e.x() + g.y() * e.y();
+    b += g.y() * e.x() - g.x() * e.y();
+  }
+  const double yaw = std::atan2(b, a);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  double sum = 0.0;
+  for (std::size_t i = 0; i < n; ++i) sum += (R * (est[i] - me) + mg - gt[i]).squaredNorm();
+  return std::sqrt(sum / static_cast<double>(n));
+}
+
+inline Eigen::Isometry3d bodyPose(const vins::sim::TrajectoryState& s) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = s.q_w_b.toRotationMatrix();
+  T.translation() = s.p_w_b;
+  return T;
+}
+
+/// Runs the estimator over the preset; @p configure may adjust the estimator before the run.
+inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& params,
+                                    const vins::estimator::EstimatorOptions& est_options,
+                                    const SimRunOptions& o) {
+  using vins::estimator::ImuSample;
+  const vins::sim::SimTrajectory traj = vins::sim::makePreset(o.preset, o.seed);
+  const int64_t end_ns =
+      std::min(traj.end_ns, traj.start_ns + static_cast<int64_t>(o.duration_s * 1e9));
+  vins::sim::ImuNoiseParams imu_params;
+  imu_params.zero_noise = !o.imu_noise;
+  imu_params.accelerometer_random_walk = o.accel_random_walk;
+  imu_params.gyroscope_random_walk = o.gyro_random_walk;
+  imu_params.seed = o.seed;
+  imu_params.initial_gyro_bias_rad_s = Eigen::Vector3d(0.003, -0.002, 0.001);
+  imu_params.initial_accel_bias_m_s2 = Eigen::Vector3d(0.02, -0.01, 0.03);
+  const vins::sim::ImuSimulation imu = vins::sim::synthesizeImu(traj.spline, traj.start_ns, end_ns, imu_params);
+
+  std::mt19937 rng(o.seed + 17);
+  // Landmarks on the hall's six faces.
+  const vins::sim::Hall hall;
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::vector<Eigen::Vector3d> landmarks;
+  for (int i = 0; i < o.num_landmarks; ++i) {
+    const int face = i % 6;
+    Eigen::Vector3d p(hall.min_m.x() + u01(rng) * (hall.max_m - hall.min_m).x(),
+                      hall.min_m.y() + u01(rng) * (hall.max_m - hall.min_m).y(),
+                      hall.min_m.z() + u01(rng) * (hall.max_m - hall.min_m).z());
+    const int axis = face / 2;
+    p[axis] = face % 2 == 0 ? hall.min_m[axis] : hall.max_m[axis];
+    landmarks.push_back(p);
+  }
+  const Eigen::Isometry3d T_b_c = vins::sim::eurocCam0TBodyCamera();
+  std::normal_distribution<double> pixel_noise(0.0, o.pixel_noise_px);
+  const double f = 460.0, cx = 376.0, cy = 240.0;
+
+  vins::estimator::Estimator estimator(params, est_options);
+  SimRunResult result;
+  result.start_ns = traj.start_ns;
+  std::map<int64_t, int> track_count;
+  std::map<int64_t, Eigen::Vector2d> last_xy;
+  const int64_t period = static_cast<int64_t>(1e9 / o.frame_rate_hz);
+  std::size_t imu_index = 0;
+  int64_t prev_frame_ns = traj.start_ns;
+  for (int64_t t = traj.start_ns; t <= end_ns; t += period) {
+    // IMU samples (prev_frame, t]; the first call gets the sample at the start.
+    std::vector<ImuSample> batch;
+    while (imu_index < imu.measured.size() && imu.measured[imu_index].t_ns <= t) {
+      const auto& m = imu.measured[imu_index];
+      batch.push_back(ImuSample{m.t_ns, m.accel_m_s2, m.gyro_rad_s});
+      ++imu_index;
+    }
+    const vins::sim::TrajectoryState truth = traj.spline.evaluateNs(t);
+    const Eigen::Isometry3d T_c_w = (bodyPose(truth) * T_b_c).inverse();
+    vins::tracker::FeatureFrame frame;
+    frame.t_ns = t;
+    std::vector<std::pair<double, int64_t>> visible;
+    for (std::size_t i = 0; i < landmarks.size(); ++i) {
+      const Eigen::Vector3d X = T_c_w * landmarks[i];
+      if (X.z() < 0.3) continue;
+      const double u = f * X.x() / X.z() + cx, v = f * X.y() / X.z() + cy;
+      if (u < 0 || u > 751 || v < 0 || v > 479) continue;
+      visible.emplace_back(-static_cast<double>(track_count[static_cast<int64_t>(i)]),
+                           static_cast<int64_t>(i));
+    }
+    // Keep the longest tracks first, like the tracker's mask.
+    std::sort(visible.begin(), visible.end());
+    if (static_cast<int>(visible.size()) > o.max_features) visible.resize(static_cast<std::size_t>(o.max_features));
+    std::map<int64_t, int> next_count;
+    std::map<int64_t, Eigen::Vector2d> next_xy;
+    for (const auto& [neg_count, id] : visible) {
+      const Eigen::Vector3d X = T_c_w * landmarks[static_cast<std::size_t>(id)];
+      const double u = f * X.x() / X.z() + cx + pixel_noise(rng);
+      const double v = f * X.y() / X.z() + cy + pixel_noise(rng);
+      vins::tracker::FeaturePoint p;
+      p.id = id;
+      p.uv_px = Eigen::Vector2d(u, v);
+      p.xyz = Eigen::Vector3d((u - cx) / f, (v - cy) / f, 1.0);
+      p.track_count = track_count.count(id) ? track_count[id] + 1 : 1;
+      if (last_xy.count(id)) {
+        p.velocity_per_s = (p.xyz.head<2>() - last_xy[id]) / (1e-9 * static_cast<double>(t - prev_frame_ns));
+      }
+      next_count[id] = p.track_count;
+      next_xy[id] = p.xyz.head<2>();
+      frame.points.push_back(p);
+    }
+    track_count = next_count;
+    last_xy = next_xy;
+    frame.publish = t != traj.start_ns;
+    prev_frame_ns = t;
+    if (!frame.publish) continue;  // the tracker never publishes its first image
+    estimator.processFrame(frame, batch);
+    if (estimator.tracking()) {
+      result.estimates.push_back(estimator.newestState());
+      result.truth.push_back(truth);
+      const std::size_t k = std::min(imu_index, imu.gyro_bias_rad_s.size()) - 1;
+      result.true_gyro_bias.push_back(imu.gyro_bias_rad_s[k]);
+    }
+  }
+  result.initialized_ns = estimator.firstInitializedNs();
+  result.failures = estimator.failureCount();
+  return result;
+}
+
+}  // namespace vins_test

@@ -1,0 +1,216 @@
+#pragma once
+/// @file
+/// @brief The sliding-window visual-inertial estimator (seed 003 section VI): the window of
+/// window_size keyframes plus the newest frame, its initialization, its nonlinear optimization
+/// over IMU, visual and prior factors, marginalization, failure detection and the outputs.
+///
+/// Frames carry image stamps t_ns; the state of a frame is at t_ns + td on the IMU clock. The
+/// caller (MeasurementSynchronizer in a node or the offline runner) feeds every frame with the
+/// IMU samples from the previous frame's state time up to this frame's, the last one
+/// interpolated at that time.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vins/estimator/estimator_params.h"
+#include "vins/estimator/feature_manager.h"
+#include "vins/estimator/imu_propagator.h"
+#include "vins/estimator/imu_types.h"
+#include "vins/estimator/marginalization.h"
+#include "vins/estimator/preintegration.h"
+#include "vins/feature_tracker/feature_frame.h"
+
+namespace vins::estimator {
+
+class ExtrinsicRotationCalibrator;
+
+/// @brief Why the last failure check reset the estimator (kNone: no failure).
+enum class FailureReason {
+  kNone,
+  kFewFeatures,
+  kLargeAccBias,
+  kLargeGyrBias,
+  kLargeTranslation,
+  kLargeZTranslation,
+  kLargeRotation,
+  kRestartRequested,
+};
+const char* failureReasonName(FailureReason reason);
+
+/// @brief Thresholds of the failure detection (the original's values, as named parameters).
+struct FailureThresholds {
+  int min_tracked_features = 2;       ///< the newest frame tracks fewer: failure
+  double max_acc_bias = 2.5;          ///< |ba| [m/s^2]
+  double max_gyr_bias = 1.0;          ///< |bg| [rad/s]
+  double max_translation_m = 5.0;     ///< jump of the newest position between two solves
+  double max_z_translation_m = 1.0;   ///< jump in z
+  double max_rotation_deg = 50.0;     ///< rotation of the newest frame between two solves
+};
+
+/// @brief Options of the estimator beyond the config file.
+struct EstimatorOptions {
+  FailureThresholds failure;
+  double visual_loss_scale = 1.0;   ///< Huber scale of the visual terms (seed 003 eq. 15)
+  double init_interval_s = 0.1;     ///< initialization tried at most this often
+  /// The alignment is refused when the window's IMU excitation (std of the mean specific force
+  /// per interval) is below this [m/s^2]: the check the original computes with a never-reset
+  /// accumulator and then leaves commented out.
+  double min_imu_excitation = 0.25;
+  /// Ceres' time limit is max_solver_time * this when the oldest frame is marginalized (the
+  /// original: 4/5, leaving time for the marginalization).
+  double margin_old_time_fraction = 0.8;
+  int num_threads = 1;              ///< Ceres threads (1: deterministic and single-core)
+  /// Stop each solve at max_solver_time (real time, as the original). Off, only
+  /// max_num_iterations bounds a solve, so the result does not depend on the machine's load:
+  /// the offline runner's setting (same input, same output).
+  bool use_solver_time_limit = true;
+  /// When set, called with the stamps of the full window instead of the visual-inertial
+  /// initialization; returning the window's states (oldest first) starts tracking from them
+  /// (tests, or an external initialization), nullopt keeps initializing.
+  std::function<std::optional<std::vector<NavState>>(const std::vector<int64_t>& stamps_ns)>
+      external_initializer;
+};
+
+/// @brief Timings of the last processed frame [ms].
+struct FrameTimings {
+  double preintegration_ms = 0.0;
+  double initialization_ms = 0.0;
+  double optimization_ms = 0.0;
+  double marginalization_ms = 0.0;
+};
+
+class Estimator {
+ public:
+  enum class Status { kInitializing, kTracking };
+  enum class Marginalization { kOld, kSecondNew };
+
+  Estimator(const EstimatorParams& params, const EstimatorOptions& options = {});
+  ~Estimator();
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  /// @brief Processes one frame with the IMU samples since the previous frame (the first sample
+  /// at or before the previous frame's state time, the last at this frame's state time).
+  void processFrame(const tracker::FeatureFrame& frame, const std::vector<ImuSample>& imu);
+
+  /// @brief Clears everything and starts initializing again (tracker restart, failure).
+  void reset();
+
+  Status status() const { return status_; }
+  bool tracking() const { return status_ == Status::kTracking; }
+  /// @brief The newest frame's state (valid while tracking).
+  NavState newestState() const;
+  /// @brief The state of window slot @p i (0 oldest .. frameCount()).
+  NavState windowState(int i) const;
+  int frameCount() const { return frame_count_; }
+  const FeatureManager& features() const { return features_; }
+  const Eigen::Matrix3d& R_b_c() const { return R_b_c_; }
+  const Eigen::Vector3d& p_b_c() const { return p_b_c_; }
+  double td_s() const { return td_s_; }
+  Marginalization lastMarginalization() const { return marginalization_; }
+  FailureReason lastFailure() const { return last_failure_; }
+  int failureCount() const { return failure_count_; }
+  /// @brief Data time [ns] of the first successful initialization (nullopt if none yet).
+  std::optional<int64_t> firstInitializedNs() const { return first_initialized_ns_; }
+  const FrameTimings& timings() const { return timings_; }
+  /// @brief World points of the features solved in the window (for the point cloud output).
+  std::vector<Eigen::Vector3d> windowPoints() const;
+  const EstimatorParams& params() const { return params_; }
+
+ private:
+  /// One frame of the window: its state and the preintegration from the previous slot.
+  struct Slot {
+    int64_t t_ns = 0;
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  ///< R_w_b
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();      ///< p_w_b
+    Eigen::Vector3d v = Eigen::Vector3d::Zero();      ///< v_w
+    Eigen::Vector3d ba = Eigen::Vector3d::Zero();
+    Eigen::Vector3d bg = Eigen::Vector3d::Zero();
+    std::shared_ptr<Preintegration> pre;  ///< from the previous slot to this one
+  };
+  /// Every frame seen while initializing (keyframes and the others), for the alignment.
+  struct InitFrame {
+    std::map<std::int64_t, Eigen::Vector3d> points;  ///< id -> normalized (x, y, 1)
+    std::shared_ptr<Preintegration> pre;             ///< from the previous frame
+    Eigen::Matrix3d R_c0_b = Eigen::Matrix3d::Identity();  ///< filled by the SfM
+    Eigen::Vector3d p_c0_c = Eigen::Vector3d::Zero();
+    bool is_key = false;
+  };
+
+  void processImu(double dt_s, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr);
+  void addInitFrame(const tracker::FeatureFrame& frame);
+  bool calibrateRotation(const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& corres,
+                         const Eigen::Quaterniond& q_bk_bk1, Eigen::Matrix3d* R_b_c);
+  void rememberNewest();
+  bool tryInitialize();
+  bool initialStructure();
+  bool visualInitialAlign();
+  void solveOdometry();
+  void optimize();
+  void marginalize();
+  /// Visual factor of observation @p j of @p track (first observation i = start frame).
+  std::shared_ptr<const ceres::CostFunction> visualFactor(const FeatureTrack& track,
+                                                          std::size_t j) const;
+  bool useTimedFactor() const;
+  void slideWindow();
+  FailureReason detectFailure() const;
+  void toParameterBlocks();
+  void fromParameterBlocks();
+  std::vector<Eigen::Matrix3d> windowRotations() const;
+  std::vector<Eigen::Vector3d> windowPositions() const;
+  static std::unique_ptr<ExtrinsicRotationCalibrator> makeRotationCalibrator(
+      const EstimatorParams& params);
+
+  EstimatorParams params_;
+  EstimatorOptions options_;
+  ImuNoise noise_;
+  Eigen::Vector3d g_w_;
+  Status status_ = Status::kInitializing;
+  Marginalization marginalization_ = Marginalization::kOld;
+  int window_size_;
+  int frame_count_ = 0;
+  std::vector<Slot> slots_;  // window_size + 1
+
+  // Parameter blocks (Ceres); the addresses stay fixed, values move when the window slides.
+  std::vector<std::array<double, 7>> para_pose_;
+  std::vector<std::array<double, 9>> para_speed_bias_;
+  std::array<double, 7> para_ex_pose_{};
+  std::array<double, 1> para_td_{};
+  std::vector<double> para_inv_depth_;
+
+  Eigen::Matrix3d R_b_c_;
+  Eigen::Vector3d p_b_c_;
+  double td_s_;
+  ExtrinsicMode extrinsic_mode_;
+  std::unique_ptr<ExtrinsicRotationCalibrator> rotation_calibrator_;
+  FeatureManager features_;
+  std::shared_ptr<const MarginalizationPrior> prior_;
+
+  // IMU bookkeeping between frames.
+  bool have_imu_ = false;
+  int64_t last_imu_t_ns_ = 0;
+  Eigen::Vector3d acc_0_ = Eigen::Vector3d::Zero(), gyr_0_ = Eigen::Vector3d::Zero();
+  std::shared_ptr<Preintegration> pre_since_last_frame_;  // for the initialization frames
+  std::map<int64_t, InitFrame> init_frames_;
+  int64_t last_init_try_ns_ = 0;
+
+  // Failure detection memory.
+  Eigen::Vector3d last_p_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d last_R_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d last_p0_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d last_R0_ = Eigen::Matrix3d::Identity();
+  FailureReason last_failure_ = FailureReason::kNone;
+  int failure_count_ = 0;
+  std::optional<int64_t> first_initialized_ns_;
+  FrameTimings timings_;
+};
+
+}  // namespace vins::estimator

@@ -1,0 +1,294 @@
+// Estimator: the frame flow (IMU integration, keyframe decision, initialization trigger, sliding,
+// failure detection). The optimization and marginalization are in window_optimizer.cpp, the
+// initialization in estimator_init.cpp.
+#include "vins/estimator/estimator.h"
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <limits>
+
+#include "estimator_internal.h"
+#include "vins/estimator/initialization/extrinsic_rotation.h"
+#include "vins/estimator/pose_manifold.h"
+
+namespace vins::estimator {
+
+const char* failureReasonName(FailureReason reason) {
+  switch (reason) {
+    case FailureReason::kNone:
+      return "none";
+    case FailureReason::kFewFeatures:
+      return "too few tracked features";
+    case FailureReason::kLargeAccBias:
+      return "accelerometer bias too large";
+    case FailureReason::kLargeGyrBias:
+      return "gyroscope bias too large";
+    case FailureReason::kLargeTranslation:
+      return "position jump too large";
+    case FailureReason::kLargeZTranslation:
+      return "vertical position jump too large";
+    case FailureReason::kLargeRotation:
+      return "rotation jump too large";
+    case FailureReason::kRestartRequested:
+      return "restart requested";
+  }
+  return "?";
+}
+
+Estimator::Estimator(const EstimatorParams& params, const EstimatorOptions& options)
+    : params_(params),
+      options_(options),
+      noise_(ImuNoise::fromParams(params)),
+      g_w_(0.0, 0.0, -params.g_norm),
+      window_size_(params.window_size),
+      slots_(static_cast<std::size_t>(params.window_size + 1)),
+      para_pose_(static_cast<std::size_t>(params.window_size + 1)),
+      para_speed_bias_(static_cast<std::size_t>(params.window_size + 1)),
+      R_b_c_(params.R_b_c),
+      p_b_c_(params.p_b_c),
+      td_s_(params.td_s),
+      features_([&] {
+        FeatureManagerParams fm;
+        fm.window_size = params.window_size;
+        fm.min_parallax = params.keyframe_parallax_px / params.focal_length_px;
+        fm.min_depth_m = params.min_depth_m;
+        return fm;
+      }()) {
+  params_.validate();
+  reset();
+}
+
+Estimator::~Estimator() = default;
+
+void Estimator::reset() {
+  status_ = Status::kInitializing;
+  marginalization_ = Marginalization::kOld;
+  frame_count_ = 0;
+  for (Slot& s : slots_) s = Slot{};
+  features_.clear();
+  prior_.reset();
+  have_imu_ = false;
+  last_imu_t_ns_ = 0;
+  pre_since_last_frame_.reset();
+  init_frames_.clear();
+  last_init_try_ns_ = std::numeric_limits<int64_t>::min();
+  extrinsic_mode_ = params_.extrinsic_mode;
+  if (extrinsic_mode_ == ExtrinsicMode::kCalibrate) {
+    R_b_c_ = params_.R_b_c;
+    p_b_c_ = params_.p_b_c;
+    rotation_calibrator_ = makeRotationCalibrator(params_);
+  }
+  td_s_ = params_.td_s;
+}
+
+void Estimator::processImu(double dt_s, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr) {
+  Slot& s = slots_[static_cast<std::size_t>(frame_count_)];
+  if (!s.pre) s.pre = std::make_shared<Preintegration>(acc_0_, gyr_0_, s.ba, s.bg, noise_);
+  if (!pre_since_last_frame_) {
+    pre_since_last_frame_ = std::make_shared<Preintegration>(acc_0_, gyr_0_, s.ba, s.bg, noise_);
+  }
+  if (frame_count_ != 0) {
+    s.pre->push(dt_s, acc, gyr);
+    pre_since_last_frame_->push(dt_s, acc, gyr);
+    // Midpoint propagation of the newest state: the prediction the optimization starts from
+    // (seed 000 eq. 7, in the world frame).
+    const Eigen::Vector3d a0 = s.R * (acc_0_ - s.ba) + g_w_;
+    const Eigen::Vector3d w = 0.5 * (gyr_0_ + gyr) - s.bg;
+    s.R = (Eigen::Quaterniond(s.R) * deltaQ(w * dt_s)).normalized().toRotationMatrix();
+    const Eigen::Vector3d a1 = s.R * (acc - s.ba) + g_w_;
+    const Eigen::Vector3d a = 0.5 * (a0 + a1);
+    s.p += dt_s * s.v + 0.5 * dt_s * dt_s * a;
+    s.v += dt_s * a;
+  }
+  acc_0_ = acc;
+  gyr_0_ = gyr;
+}
+
+void Estimator::processFrame(const tracker::FeatureFrame& frame, const std::vector<ImuSample>& imu) {
+  timings_ = FrameTimings{};
+  if (frame.restart) {
+    last_failure_ = FailureReason::kRestartRequested;
+    reset();
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const ImuSample& sample : imu) {
+    if (!have_imu_) {
+      acc_0_ = sample.acc_mps2;
+      gyr_0_ = sample.gyr_radps;
+      last_imu_t_ns_ = sample.t_ns;
+      have_imu_ = true;
+      continue;
+    }
+    if (sample.t_ns <= last_imu_t_ns_) continue;  // the shared boundary sample, or a duplicate
+    processImu(1e-9 * static_cast<double>(sample.t_ns - last_imu_t_ns_), sample.acc_mps2,
+               sample.gyr_radps);
+    last_imu_t_ns_ = sample.t_ns;
+  }
+  timings_.preintegration_ms = msSince(t0);
+  if (!have_imu_) return;  // nothing to integrate from yet
+
+  Slot& newest = slots_[static_cast<std::size_t>(frame_count_)];
+  newest.t_ns = frame.t_ns;
+  marginalization_ = features_.addFrame(frame_count_, frame, td_s_) ? Marginalization::kOld
+                                                                     : Marginalization::kSecondNew;
+  addInitFrame(frame);
+
+  if (extrinsic_mode_ == ExtrinsicMode::kCalibrate && frame_count_ != 0 && newest.pre) {
+    Eigen::Matrix3d R_b_c;
+    if (calibrateRotation(features_.correspondences(frame_count_ - 1, frame_count_),
+                          newest.pre->gamma(), &R_b_c)) {
+      R_b_c_ = R_b_c;
+      extrinsic_mode_ = ExtrinsicMode::kRefine;
+    }
+  }
+
+  if (status_ == Status::kInitializing) {
+    if (frame_count_ == window_size_) {
+      bool ok = false;
+      if (extrinsic_mode_ != ExtrinsicMode::kCalibrate &&
+          (last_init_try_ns_ == std::numeric_limits<int64_t>::min() ||
+           frame.t_ns - last_init_try_ns_ >=
+               static_cast<int64_t>(options_.init_interval_s * 1e9))) {
+        const auto ti = std::chrono::steady_clock::now();
+        ok = tryInitialize();
+        last_init_try_ns_ = frame.t_ns;
+        timings_.initialization_ms = msSince(ti);
+      }
+      if (ok) {
+        status_ = Status::kTracking;
+        if (!first_initialized_ns_) first_initialized_ns_ = frame.t_ns;
+        init_frames_.clear();
+        solveOdometry();
+        slideWindow();
+        features_.removeFailures();
+        rememberNewest();
+      } else {
+        slideWindow();
+      }
+    } else {
+      ++frame_count_;
+      Slot& next = slots_[static_cast<std::size_t>(frame_count_)];
+      const Slot& prev = slots_[static_cast<std::size_t>(frame_count_ - 1)];
+      next.t_ns = prev.t_ns;
+      next.R = prev.R;
+      next.p = prev.p;
+      next.v = prev.v;
+      next.ba = prev.ba;
+      next.bg = prev.bg;
+      next.pre.reset();
+    }
+    return;
+  }
+
+  solveOdometry();
+  const FailureReason reason = detectFailure();
+  if (reason != FailureReason::kNone) {
+    last_failure_ = reason;
+    ++failure_count_;
+    std::cerr << "vins_estimator: failure detected (" << failureReasonName(reason)
+              << "): resetting and re-initializing\n";
+    reset();
+    return;
+  }
+  slideWindow();
+  features_.removeFailures();
+  rememberNewest();
+}
+
+void Estimator::rememberNewest() {
+  const Slot& s = slots_[static_cast<std::size_t>(window_size_)];
+  last_R_ = s.R;
+  last_p_ = s.p;
+  last_R0_ = slots_[0].R;
+  last_p0_ = slots_[0].p;
+}
+
+FailureReason Estimator::detectFailure() const {
+  const FailureThresholds& th = options_.failure;
+  const Slot& s = slots_[static_cast<std::size_t>(window_size_)];
+  if (features_.lastTrackedCount() < th.min_tracked_features) return FailureReason::kFewFeatures;
+  if (s.ba.norm() > th.max_acc_bias) return FailureReason::kLargeAccBias;
+  if (s.bg.norm() > th.max_gyr_bias) return FailureReason::kLargeGyrBias;
+  if ((s.p - last_p_).norm() > th.max_translation_m) return FailureReason::kLargeTranslation;
+  if (std::abs(s.p.z() - last_p_.z()) > th.max_z_translation_m) {
+    return FailureReason::kLargeZTranslation;
+  }
+  const Eigen::AngleAxisd delta(Eigen::Quaterniond(last_R_.transpose() * s.R));
+  if (delta.angle() * 180.0 / M_PI > th.max_rotation_deg) return FailureReason::kLargeRotation;
+  return FailureReason::kNone;
+}
+
+void Estimator::slideWindow() {
+  if (frame_count_ != window_size_) return;
+  const std::size_t n = static_cast<std::size_t>(window_size_);
+  if (marginalization_ == Marginalization::kOld) {
+    const int64_t t_oldest = slots_[0].t_ns;
+    const Eigen::Matrix3d R0 = slots_[0].R;
+    const Eigen::Vector3d p0 = slots_[0].p;
+    for (std::size_t i = 0; i < n; ++i) std::swap(slots_[i], slots_[i + 1]);
+    Slot& last = slots_[n];
+    last = slots_[n - 1];
+    last.pre = std::make_shared<Preintegration>(acc_0_, gyr_0_, last.ba, last.bg, noise_);
+    if (status_ == Status::kInitializing) {
+      init_frames_.erase(init_frames_.begin(), init_frames_.upper_bound(t_oldest));
+      features_.removeOldest();
+    } else {
+      features_.removeOldestShiftDepth(R0 * R_b_c_, R0 * p_b_c_ + p0, slots_[0].R * R_b_c_,
+                                       slots_[0].R * p_b_c_ + slots_[0].p);
+    }
+  } else {
+    Slot& second = slots_[n - 1];
+    const Slot& newest = slots_[n];
+    if (newest.pre && second.pre) second.pre->append(*newest.pre);
+    second.t_ns = newest.t_ns;
+    second.R = newest.R;
+    second.p = newest.p;
+    second.v = newest.v;
+    second.ba = newest.ba;
+    second.bg = newest.bg;
+    slots_[n].pre = std::make_shared<Preintegration>(acc_0_, gyr_0_, newest.ba, newest.bg, noise_);
+    features_.removeSecondNewest(frame_count_);
+  }
+}
+
+NavState Estimator::windowState(int i) const {
+  const Slot& s = slots_.at(static_cast<std::size_t>(i));
+  NavState out;
+  out.t_ns = s.t_ns;
+  out.p_w_b = s.p;
+  out.q_w_b = Eigen::Quaterniond(s.R).normalized();
+  out.v_w = s.v;
+  out.ba = s.ba;
+  out.bg = s.bg;
+  return out;
+}
+
+NavState Estimator::newestState() const { return windowState(window_size_); }
+
+std::vector<Eigen::Vector3d> Estimator::windowPoints() const {
+  std::vector<Eigen::Vector3d> out;
+  for (const FeatureTrack& t : features_.tracks()) {
+    if (!features_.isUsable(t) || t.state != FeatureTrack::State::kSolved || t.depth_m <= 0.0) {
+      continue;
+    }
+    const Slot& s = slots_[static_cast<std::size_t>(t.start_frame)];
+    const Eigen::Vector3d& x = t.observations.front().xyz;
+    out.push_back(s.R * (R_b_c_ * (x / x.z() * t.depth_m) + p_b_c_) + s.p);
+  }
+  return out;
+}
+
+std::vector<Eigen::Matrix3d> Estimator::windowRotations() const {
+  std::vector<Eigen::Matrix3d> out;
+  for (const Slot& s : slots_) out.push_back(s.R);
+  return out;
+}
+
+std::vector<Eigen::Vector3d> Estimator::windowPositions() const {
+  std::vector<Eigen::Vector3d> out;
+  for (const Slot& s : slots_) out.push_back(s.p);
+  return out;
+}
+
+}  // namespace vins::estimator

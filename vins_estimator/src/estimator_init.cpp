@@ -1,0 +1,203 @@
+// Estimator: initialization from an unknown moving start (seed 003 section V): vision-only SfM
+// over the window, PnP for the frames between keyframes, visual-inertial alignment (gyroscope
+// bias, velocities, gravity, scale), and the rotation into the gravity-aligned world.
+#include "vins/estimator/estimator.h"  // Eigen before OpenCV's Eigen helpers
+
+#include <iostream>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "vins/estimator/initialization/extrinsic_rotation.h"
+#include "vins/estimator/initialization/global_sfm.h"
+#include "vins/estimator/initialization/relative_pose.h"
+#include "vins/estimator/initialization/visual_inertial_alignment.h"
+
+namespace vins::estimator {
+
+namespace {
+
+/// A reference frame for the SfM needs more than this many correspondences with the newest
+/// frame (the original's 20) ...
+constexpr std::size_t kInitMinCorrespondences = 20;
+/// ... and more than this mean parallax [px at the virtual focal length] (the original's 30).
+constexpr double kInitMinParallaxPx = 30.0;
+/// PnP of a frame between keyframes needs this many triangulated points (the original's 6).
+constexpr int kInitMinPnpPoints = 6;
+
+}  // namespace
+
+std::unique_ptr<ExtrinsicRotationCalibrator> Estimator::makeRotationCalibrator(
+    const EstimatorParams& params) {
+  ExtrinsicRotationParams p;
+  p.window_size = params.window_size;
+  return std::make_unique<ExtrinsicRotationCalibrator>(p);
+}
+
+bool Estimator::calibrateRotation(
+    const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& corres,
+    const Eigen::Quaterniond& q_bk_bk1, Eigen::Matrix3d* R_b_c) {
+  if (!rotation_calibrator_) rotation_calibrator_ = makeRotationCalibrator(params_);
+  return rotation_calibrator_->addMeasurement(corres, q_bk_bk1, R_b_c);
+}
+
+void Estimator::addInitFrame(const tracker::FeatureFrame& frame) {
+  const Slot& s = slots_[static_cast<std::size_t>(frame_count_)];
+  InitFrame f;
+  for (const tracker::FeaturePoint& p : frame.points) {
+    if (tracker::isPublishable(p)) f.points[p.id] = p.xyz;
+  }
+  if (!pre_since_last_frame_) {
+    pre_since_last_frame_ = std::make_shared<Preintegration>(acc_0_, gyr_0_, s.ba, s.bg, noise_);
+  }
+  f.pre = pre_since_last_frame_;
+  init_frames_[frame.t_ns] = std::move(f);
+  pre_since_last_frame_ = std::make_shared<Preintegration>(acc_0_, gyr_0_, s.ba, s.bg, noise_);
+}
+
+bool Estimator::tryInitialize() {
+  if (options_.external_initializer) {
+    std::vector<int64_t> stamps;
+    for (const Slot& s : slots_) stamps.push_back(s.t_ns);
+    const std::optional<std::vector<NavState>> states = options_.external_initializer(stamps);
+    if (!states || states->size() != slots_.size()) return false;
+    for (std::size_t i = 0; i < slots_.size(); ++i) {
+      Slot& s = slots_[i];
+      const NavState& x = (*states)[i];
+      s.R = x.q_w_b.normalized().toRotationMatrix();
+      s.p = x.p_w_b;
+      s.v = x.v_w;
+      s.ba = x.ba;
+      s.bg = x.bg;
+      if (i > 0 && s.pre) s.pre->repropagate(slots_[i - 1].ba, slots_[i - 1].bg);
+    }
+    features_.clearDepths();
+    features_.triangulate(windowRotations(), windowPositions(), R_b_c_, p_b_c_);
+    return true;
+  }
+  return initialStructure() && visualInitialAlign();
+}
+
+bool Estimator::initialStructure() {
+  const int n = window_size_;
+  // The window's keyframes must hold a frame with enough parallax to the newest one.
+  int l = -1;
+  Eigen::Matrix3d R_l_last;
+  Eigen::Vector3d t_l_last;
+  for (int i = 0; i < n; ++i) {
+    const auto corres = features_.correspondences(i, n);
+    if (corres.size() <= kInitMinCorrespondences) continue;
+    if (averageParallaxPx(corres, params_.focal_length_px) <= kInitMinParallaxPx) continue;
+    if (solveRelativePose(corres, &R_l_last, &t_l_last)) {
+      l = i;
+      break;
+    }
+  }
+  if (l < 0) return false;  // not enough parallax yet: keep sliding
+
+  std::vector<SfmFeature> sfm_features;
+  for (const FeatureTrack& t : features_.tracks()) {
+    SfmFeature f;
+    f.id = t.id;
+    for (std::size_t k = 0; k < t.observations.size(); ++k) {
+      const Eigen::Vector3d& x = t.observations[k].xyz;
+      f.observations.emplace_back(t.start_frame + static_cast<int>(k), x.head<2>() / x.z());
+    }
+    sfm_features.push_back(std::move(f));
+  }
+  const SfmResult sfm = solveGlobalSfm(n + 1, l, R_l_last, t_l_last, sfm_features);
+  if (!sfm.ok) {
+    marginalization_ = Marginalization::kOld;
+    return false;
+  }
+
+  // Every frame seen while initializing gets a pose: the keyframes from the SfM, the others by
+  // PnP against the SfM points, starting from the next keyframe's pose.
+  const Eigen::Matrix3d R_c_b = R_b_c_.transpose();
+  std::size_t key = 0;
+  for (auto& [t_ns, f] : init_frames_) {
+    while (key + 1 < slots_.size() && slots_[key].t_ns < t_ns) ++key;
+    if (slots_[key].t_ns == t_ns) {
+      f.is_key = true;
+      f.R_c0_b = sfm.q_l_c[key].toRotationMatrix() * R_c_b;
+      f.p_c0_c = sfm.p_l_c[key];
+      continue;
+    }
+    f.is_key = false;
+    std::vector<cv::Point3f> object;
+    std::vector<cv::Point2f> image;
+    for (const auto& [id, x] : f.points) {
+      const auto it = sfm.points_l.find(id);
+      if (it == sfm.points_l.end()) continue;
+      object.emplace_back(static_cast<float>(it->second.x()), static_cast<float>(it->second.y()),
+                          static_cast<float>(it->second.z()));
+      image.emplace_back(static_cast<float>(x.x() / x.z()), static_cast<float>(x.y() / x.z()));
+    }
+    if (static_cast<int>(object.size()) < kInitMinPnpPoints) return false;
+    // Initial guess: the pose of the keyframe that follows (l-frame -> camera).
+    const Eigen::Matrix3d R_l_c = sfm.q_l_c[key].toRotationMatrix();
+    const Eigen::Matrix3d R_c_l = R_l_c.transpose();
+    const Eigen::Vector3d t_c_l = -R_c_l * sfm.p_l_c[key];
+    cv::Mat R_cv, rvec, tvec;
+    cv::eigen2cv(R_c_l, R_cv);
+    cv::Rodrigues(R_cv, rvec);
+    cv::eigen2cv(t_c_l, tvec);
+    const cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
+    if (!cv::solvePnP(object, image, K, cv::Mat(), rvec, tvec, true)) return false;
+    cv::Rodrigues(rvec, R_cv);
+    Eigen::Matrix3d R_c_l_pnp;
+    Eigen::Vector3d t_c_l_pnp;
+    cv::cv2eigen(R_cv, R_c_l_pnp);
+    cv::cv2eigen(tvec, t_c_l_pnp);
+    f.R_c0_b = R_c_l_pnp.transpose() * R_c_b;
+    f.p_c0_c = -R_c_l_pnp.transpose() * t_c_l_pnp;
+  }
+  return true;
+}
+
+bool Estimator::visualInitialAlign() {
+  std::vector<AlignmentFrame> frames;
+  for (const auto& [t_ns, f] : init_frames_) {
+    frames.push_back(AlignmentFrame{f.R_c0_b, f.p_c0_c, f.pre.get()});
+  }
+  if (imuExcitation(frames) < options_.min_imu_excitation) {
+    std::cerr << "vins_estimator: IMU excitation " << imuExcitation(frames)
+              << " m/s^2 too low for the initialization\n";
+    return false;
+  }
+  Eigen::Vector3d bg;
+  if (!solveGyroscopeBias(frames, &bg)) return false;
+  for (auto& [t_ns, f] : init_frames_) f.pre->repropagate(Eigen::Vector3d::Zero(), bg);
+  const AlignmentResult aligned = linearAlignment(frames, p_b_c_, params_.g_norm);
+  if (!aligned.ok()) return false;
+
+  // Window states in c0 (metric, body 0 at the origin), then rotated into the world.
+  const double s = aligned.scale;
+  std::vector<Eigen::Matrix3d> R_c0_b;
+  std::vector<Eigen::Vector3d> p_c0_c, v_c0;
+  std::size_t k = 0;
+  for (const auto& [t_ns, f] : init_frames_) {
+    if (f.is_key) {
+      R_c0_b.push_back(f.R_c0_b);
+      p_c0_c.push_back(f.p_c0_c);
+      v_c0.push_back(f.R_c0_b * aligned.v_b[k]);
+    }
+    ++k;
+  }
+  if (R_c0_b.size() != slots_.size()) return false;
+  const Eigen::Matrix3d R_w_c0 = rotationFromGravity(aligned.g_c0, R_c0_b[0]);
+  const Eigen::Vector3d p0 = s * p_c0_c[0] - R_c0_b[0] * p_b_c_;
+  for (std::size_t i = 0; i < slots_.size(); ++i) {
+    Slot& slot = slots_[i];
+    slot.R = R_w_c0 * R_c0_b[i];
+    slot.p = R_w_c0 * (s * p_c0_c[i] - R_c0_b[i] * p_b_c_ - p0);
+    slot.v = R_w_c0 * v_c0[i];
+    slot.ba.setZero();
+    slot.bg = bg;
+    if (i > 0 && slot.pre) slot.pre->repropagate(Eigen::Vector3d::Zero(), bg);
+  }
+  features_.clearDepths();
+  features_.triangulate(windowRotations(), windowPositions(), R_b_c_, p_b_c_);
+  return true;
+}
+
+}  // namespace vins::estimator

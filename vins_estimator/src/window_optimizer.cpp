@@ -1,0 +1,266 @@
+// Estimator: the nonlinear optimization of the window (seed 003 section VI, eq. 14) and the
+// marginalization that turns the dropped states into a prior (eqs 61-64 of seed 000).
+#include <ceres/ceres.h>
+
+#include <chrono>
+#include <cmath>
+#include <unordered_map>
+
+#include "estimator_internal.h"
+#include "vins/estimator/estimator.h"
+#include "vins/estimator/imu_factor.h"
+#include "vins/estimator/marginalization_factor.h"
+#include "vins/estimator/pose_manifold.h"
+#include "vins/estimator/projection_factor.h"
+
+namespace vins::estimator {
+
+namespace {
+
+void poseToArray(const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double* out) {
+  const Eigen::Quaterniond q(R);
+  out[0] = p.x();
+  out[1] = p.y();
+  out[2] = p.z();
+  out[3] = q.x();
+  out[4] = q.y();
+  out[5] = q.z();
+  out[6] = q.w();
+}
+
+Eigen::Matrix3d rotationOf(const double* pose) {
+  return Eigen::Quaterniond(pose[6], pose[3], pose[4], pose[5]).normalized().toRotationMatrix();
+}
+
+/// The rotation about the world z axis closest to @p D (the yaw part of a rotation).
+Eigen::Matrix3d yawPart(const Eigen::Matrix3d& D) {
+  const double yaw = std::atan2(D(1, 0) - D(0, 1), D(0, 0) + D(1, 1));
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+const PoseManifold& poseManifold() {
+  static const PoseManifold manifold;
+  return manifold;
+}
+
+}  // namespace
+
+bool Estimator::useTimedFactor() const { return params_.estimate_td || params_.rolling_shutter; }
+
+void Estimator::toParameterBlocks() {
+  for (int i = 0; i <= window_size_; ++i) {
+    const Slot& s = slots_[static_cast<std::size_t>(i)];
+    poseToArray(s.R, s.p, para_pose_[static_cast<std::size_t>(i)].data());
+    double* sb = para_speed_bias_[static_cast<std::size_t>(i)].data();
+    Eigen::Map<Eigen::Vector3d>{sb} = s.v;
+    Eigen::Map<Eigen::Vector3d>{sb + 3} = s.ba;
+    Eigen::Map<Eigen::Vector3d>{sb + 6} = s.bg;
+  }
+  poseToArray(R_b_c_, p_b_c_, para_ex_pose_.data());
+  para_td_[0] = td_s_;
+  para_inv_depth_ = features_.inverseDepths();
+}
+
+void Estimator::fromParameterBlocks() {
+  // The window's yaw and position are unobservable (seed 003 section VI): hold them at the
+  // pre-solve first pose, as the original's double2vector does. The yaw part is taken as the
+  // rotation about world z nearest to R0 R0'^T, which stays well defined for EuRoC's mounting
+  // (IMU x axis up), where the original's yaw-pitch-roll extraction sits at its pitch = 90 deg
+  // singularity and falls back to the full rotation.
+  const Slot& first = slots_[0];
+  const Eigen::Matrix3d R0_opt = rotationOf(para_pose_[0].data());
+  const Eigen::Vector3d p0_opt = Eigen::Map<const Eigen::Vector3d>(para_pose_[0].data());
+  const Eigen::Matrix3d rot_diff = yawPart(first.R * R0_opt.transpose());
+  const Eigen::Vector3d origin = first.p;
+  for (int i = 0; i <= window_size_; ++i) {
+    Slot& s = slots_[static_cast<std::size_t>(i)];
+    const double* pose = para_pose_[static_cast<std::size_t>(i)].data();
+    const double* sb = para_speed_bias_[static_cast<std::size_t>(i)].data();
+    s.R = rot_diff * rotationOf(pose);
+    s.p = rot_diff * (Eigen::Map<const Eigen::Vector3d>(pose) - p0_opt) + origin;
+    s.v = rot_diff * Eigen::Map<const Eigen::Vector3d>(sb);
+    s.ba = Eigen::Map<const Eigen::Vector3d>(sb + 3);
+    s.bg = Eigen::Map<const Eigen::Vector3d>(sb + 6);
+  }
+  if (extrinsic_mode_ != ExtrinsicMode::kFixed) {
+    p_b_c_ = Eigen::Map<const Eigen::Vector3d>(para_ex_pose_.data());
+    R_b_c_ = rotationOf(para_ex_pose_.data());
+  }
+  features_.setInverseDepths(para_inv_depth_);
+  if (params_.estimate_td) td_s_ = para_td_[0];
+}
+
+std::shared_ptr<const ceres::CostFunction> Estimator::visualFactor(const FeatureTrack& track,
+                                                                   std::size_t j) const {
+  const FeatureObservation& oi = track.observations.front();
+  const FeatureObservation& oj = track.observations[j];
+  const double sqrt_info = params_.focal_length_px / 1.5;
+  if (useTimedFactor()) {
+    const RollingShutter rs{params_.rolling_shutter ? params_.rolling_shutter_tr_s : 0.0,
+                            static_cast<double>(params_.image_height_px)};
+    return std::make_shared<ProjectionTdFactor>(
+        TimedObservation{oi.xyz, oi.velocity_per_s, oi.uv_px.y(), oi.td_s},
+        TimedObservation{oj.xyz, oj.velocity_per_s, oj.uv_px.y(), oj.td_s}, rs,
+        VisualResidualModel::kUnitSphere, sqrt_info);
+  }
+  return std::make_shared<ProjectionFactor>(oi.xyz, oj.xyz, VisualResidualModel::kUnitSphere,
+                                            sqrt_info);
+}
+
+void Estimator::solveOdometry() {
+  if (frame_count_ < window_size_ || status_ != Status::kTracking) return;
+  features_.triangulate(windowRotations(), windowPositions(), R_b_c_, p_b_c_);
+  optimize();
+}
+
+void Estimator::optimize() {
+  const auto t0 = std::chrono::steady_clock::now();
+  toParameterBlocks();
+  ceres::Problem::Options problem_options;
+  // The factors are shared with the marginalization: this function keeps them alive.
+  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  std::vector<std::shared_ptr<const ceres::CostFunction>> keep;
+  auto* manifold = const_cast<PoseManifold*>(&poseManifold());
+
+  for (int i = 0; i <= window_size_; ++i) {
+    problem.AddParameterBlock(para_pose_[static_cast<std::size_t>(i)].data(), 7, manifold);
+    problem.AddParameterBlock(para_speed_bias_[static_cast<std::size_t>(i)].data(), 9);
+  }
+  problem.AddParameterBlock(para_ex_pose_.data(), 7, manifold);
+  if (extrinsic_mode_ == ExtrinsicMode::kFixed) problem.SetParameterBlockConstant(para_ex_pose_.data());
+  if (useTimedFactor()) {
+    problem.AddParameterBlock(para_td_.data(), 1);
+    if (!params_.estimate_td) problem.SetParameterBlockConstant(para_td_.data());
+  }
+
+  if (prior_) {
+    auto factor = std::make_shared<MarginalizationFactor>(prior_);
+    keep.push_back(factor);
+    problem.AddResidualBlock(const_cast<MarginalizationFactor*>(factor.get()), nullptr,
+                             prior_->parameter_blocks);
+  }
+  for (int i = 0; i < window_size_; ++i) {
+    const std::size_t j = static_cast<std::size_t>(i + 1);
+    const std::shared_ptr<Preintegration>& pre = slots_[j].pre;
+    if (!pre || pre->sumDt() > kMaxImuFactorSpanS) continue;
+    auto factor = std::make_shared<ImuFactor>(pre, g_w_);
+    keep.push_back(factor);
+    problem.AddResidualBlock(const_cast<ImuFactor*>(factor.get()), nullptr,
+                             para_pose_[j - 1].data(), para_speed_bias_[j - 1].data(),
+                             para_pose_[j].data(), para_speed_bias_[j].data());
+  }
+  ceres::HuberLoss loss(options_.visual_loss_scale);
+  std::size_t k = 0;
+  for (const FeatureTrack& t : features_.tracks()) {
+    if (!features_.isUsable(t)) continue;
+    double* inv_depth = &para_inv_depth_[k++];
+    problem.AddParameterBlock(inv_depth, 1);
+    const std::size_t i = static_cast<std::size_t>(t.start_frame);
+    for (std::size_t j = 1; j < t.observations.size(); ++j) {
+      auto factor = visualFactor(t, j);
+      keep.push_back(factor);
+      auto* cost = const_cast<ceres::CostFunction*>(factor.get());
+      if (useTimedFactor()) {
+        problem.AddResidualBlock(cost, &loss, para_pose_[i].data(), para_pose_[i + j].data(),
+                                 para_ex_pose_.data(), inv_depth, para_td_.data());
+      } else {
+        problem.AddResidualBlock(cost, &loss, para_pose_[i].data(), para_pose_[i + j].data(),
+                                 para_ex_pose_.data(), inv_depth);
+      }
+    }
+  }
+
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_SCHUR;
+  options.trust_region_strategy_type = ceres::DOGLEG;
+  options.max_num_iterations = params_.max_num_iterations;
+  if (options_.use_solver_time_limit) {
+    options.max_solver_time_in_seconds =
+        marginalization_ == Marginalization::kOld
+            ? params_.max_solver_time_s * options_.margin_old_time_fraction
+            : params_.max_solver_time_s;
+  }
+  options.num_threads = options_.num_threads;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  fromParameterBlocks();
+  timings_.optimization_ms = msSince(t0);
+
+  const auto tm = std::chrono::steady_clock::now();
+  marginalize();
+  timings_.marginalization_ms = msSince(tm);
+}
+
+void Estimator::marginalize() {
+  toParameterBlocks();  // the re-anchored values are the linearization point
+  const std::size_t n = static_cast<std::size_t>(window_size_);
+  std::unordered_map<const double*, double*> shift;
+  const auto keepInPlace = [&](double* block) { shift[block] = block; };
+  keepInPlace(para_ex_pose_.data());
+  keepInPlace(para_td_.data());
+
+  if (marginalization_ == Marginalization::kOld) {
+    MarginalizationInfo info;
+    if (prior_) {
+      const std::vector<int> drop =
+          prior_->indicesOf({para_pose_[0].data(), para_speed_bias_[0].data()});
+      info.addResidualBlock(std::make_shared<MarginalizationFactor>(prior_), nullptr,
+                            prior_->parameter_blocks, drop);
+    }
+    const std::shared_ptr<Preintegration>& pre = slots_[1].pre;
+    if (pre && pre->sumDt() <= kMaxImuFactorSpanS) {
+      info.addResidualBlock(std::make_shared<ImuFactor>(pre, g_w_), nullptr,
+                            {para_pose_[0].data(), para_speed_bias_[0].data(),
+                             para_pose_[1].data(), para_speed_bias_[1].data()},
+                            {0, 1});
+    }
+    auto loss = std::make_shared<ceres::HuberLoss>(options_.visual_loss_scale);
+    std::size_t k = 0;
+    for (const FeatureTrack& t : features_.tracks()) {
+      if (!features_.isUsable(t)) continue;
+      double* inv_depth = &para_inv_depth_[k++];
+      if (t.start_frame != 0) continue;
+      for (std::size_t j = 1; j < t.observations.size(); ++j) {
+        std::vector<double*> blocks = {para_pose_[0].data(), para_pose_[j].data(),
+                                       para_ex_pose_.data(), inv_depth};
+        if (useTimedFactor()) blocks.push_back(para_td_.data());
+        info.addResidualBlock(visualFactor(t, j), loss, blocks, {0, 3});
+      }
+    }
+    if (info.numResidualBlocks() == 0) {
+      prior_.reset();
+      return;
+    }
+    info.preMarginalize();
+    for (std::size_t i = 1; i <= n; ++i) {
+      shift[para_pose_[i].data()] = para_pose_[i - 1].data();
+      shift[para_speed_bias_[i].data()] = para_speed_bias_[i - 1].data();
+    }
+    prior_ = std::make_shared<MarginalizationPrior>(info.marginalize().withShiftedAddresses(shift));
+    return;
+  }
+
+  // MARGIN_SECOND_NEW: only the prior's hold on the dropped frame's pose is marginalized; its
+  // visual terms are simply discarded (seed 002 section 6).
+  if (!prior_) return;
+  const std::vector<int> drop = prior_->indicesOf({para_pose_[n - 1].data()});
+  if (drop.empty()) return;
+  MarginalizationInfo info;
+  info.addResidualBlock(std::make_shared<MarginalizationFactor>(prior_), nullptr,
+                        prior_->parameter_blocks, drop);
+  info.preMarginalize();
+  for (std::size_t i = 0; i <= n; ++i) {
+    if (i == n - 1) continue;
+    double* target_pose = i == n ? para_pose_[n - 1].data() : para_pose_[i].data();
+    double* target_sb = i == n ? para_speed_bias_[n - 1].data() : para_speed_bias_[i].data();
+    shift[para_pose_[i].data()] = target_pose;
+    shift[para_speed_bias_[i].data()] = target_sb;
+  }
+  prior_ = std::make_shared<MarginalizationPrior>(info.marginalize().withShiftedAddresses(shift));
+}
+
+}  // namespace vins::estimator
