@@ -3,3 +3,16 @@ add_executable(vins_config_check vins_config_check.cpp)
 target_link_libraries(vins_config_check PRIVATE
   vins_camera_models vins_feature_tracker vins_estimator vins_pose_graph)
 install(TARGETS vins_config_check RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
+
+# The offline runner: tracker -> estimator in one process.
+add_library(vins_runner runner/src/euroc_dataset.cpp runner/src/offline_runner.cpp)
+target_include_directories(vins_runner PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/runner/include>)
+target_link_libraries(vins_runner PUBLIC vins_feature_tracker vins_estimator
+  PRIVATE opencv_imgcodecs)
+install(TARGETS vins_runner
+  ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
+  LIBRARY DESTINATION ${VINS_LIB_DESTINATION})
+add_executable(vins_run vins_run.cpp)
+target_link_libraries(vins_run PRIVATE vins_runner)
+install(TARGETS vins_run RUNTIME DESTINATION ${VINS_BIN_DESTINATION})

@@ -1,0 +1,74 @@
+/// @file
+/// @brief vins_run --config <yaml> --dataset <folder holding mav0/> --out <dir>: the offline
+/// runner (tracker and estimator in one process, deterministic, as fast as the CPU allows).
+
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "vins/common/config_reader.h"
+#include "vins/runner/offline_runner.h"
+
+namespace {
+
+void usage(std::ostream& os) {
+  os << "usage: vins_run --config <config.yaml> --dataset <sequence folder holding mav0/> "
+        "[--out <dir>] [--no-progress]\n"
+        "  Writes <dir>/vins_result_no_loop.csv (t_ns,p,q,v per frame), summary.json and, when the\n"
+        "  extrinsic is estimated, extrinsic_parameter.csv. --out overrides output_path.\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  vins::runner::RunnerOptions options;
+  options.progress = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::cerr << "vins_run: " << a << " needs a value\n";
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "-h" || a == "--help") {
+      usage(std::cout);
+      return 0;
+    } else if (a == "--config") {
+      options.config_path = value();
+    } else if (a == "--dataset") {
+      options.dataset_path = value();
+    } else if (a == "--out") {
+      options.out_dir = value();
+    } else if (a == "--no-progress") {
+      options.progress = false;
+    } else if (a.find(":=") != std::string::npos) {
+      continue;  // ROS remappings from rosrun/roslaunch
+    } else {
+      std::cerr << "vins_run: unknown argument '" << a << "'\n";
+      usage(std::cerr);
+      return 2;
+    }
+  }
+  if (options.config_path.empty() || options.dataset_path.empty()) {
+    usage(std::cerr);
+    return 2;
+  }
+  try {
+    const vins::runner::RunSummary s = vins::runner::runOffline(options);
+    std::printf("vins_run: %d frames, initialized at %s s, %d failure resets, %d tracked frames -> %s\n",
+                s.frames, s.initialized_at_s ? std::to_string(*s.initialized_at_s).c_str() : "never",
+                s.failure_resets, s.tracked_frames, s.result_path.c_str());
+    std::printf("vins_run: cpu %.2f s, wall %.2f s for %.2f s of data (%.3f cpu-s per s)\n", s.cpu_s,
+                s.wall_s, s.data_s, s.data_s > 0 ? s.cpu_s / s.data_s : 0.0);
+  } catch (const vins::ConfigError& e) {
+    std::cerr << "vins_run: config error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "vins_run: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
