@@ -125,6 +125,8 @@ FeatureFrame FeatureTracker::processImage(std::int64_t t_ns, const cv::Mat& mono
         --timings_.tracked;
         continue;
       }
+      tr.prev2_xyz = tr.prev_xyz;
+      tr.has_prev2 = tr.has_prev;
       tr.prev_xyz = tr.xyz;
       tr.has_prev = true;
       tr.xyz = *xyz;
@@ -160,13 +162,23 @@ FeatureFrame FeatureTracker::processImage(std::int64_t t_ns, const cv::Mat& mono
     p.xyz = tr.xyz;
     p.track_count = tr.track_count;
     if (tr.has_prev && dt_s > 0.0 && tr.xyz.z() == 1.0 && tr.prev_xyz.z() == 1.0) {
-      p.velocity_per_s = (tr.xyz.head<2>() - tr.prev_xyz.head<2>()) / dt_s;
+      const double h2 = static_cast<double>(prev_t_ns_ - prev2_t_ns_) * 1e-9;
+      if (tr.has_prev2 && h2 > 0.0 && tr.prev2_xyz.z() == 1.0) {
+        // The velocity of the previous interval, which shares no measurement noise with this
+        // image's position: the estimator shifts this position by td times the velocity, and a
+        // velocity made from the same noisy position lets the solver cancel that noise with td,
+        // biasing it by milliseconds (the original's +2 ms at no offset).
+        p.velocity_per_s = (tr.prev_xyz.head<2>() - tr.prev2_xyz.head<2>()) / h2;
+      } else {
+        p.velocity_per_s = (tr.xyz.head<2>() - tr.prev_xyz.head<2>()) / dt_s;
+      }
     }
     frame.points.push_back(p);
   }
 
   prev_pyramid_ = std::move(pyramid);
   last_image_ = image;
+  prev2_t_ns_ = have_prev_ ? prev_t_ns_ : t_ns;
   prev_t_ns_ = t_ns;
   have_prev_ = true;
   timings_.total_ms = msSince(t_start);

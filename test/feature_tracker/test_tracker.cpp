@@ -123,12 +123,23 @@ TEST(FeatureTracker, VelocityUsesThePreviousProcessedImageWhenNotPublishing) {
   EXPECT_EQ(frames[2].publish, true);
   EXPECT_EQ(frames[3].publish, false);
   EXPECT_EQ(frames[4].publish, true);
+  // The velocity of the interval between the two previous processed images (frames 2 and 3,
+  // whether published or not), or of the last interval for a point born in frame 3.
   const auto prev = byId(frames[3]);
+  const auto prev2 = byId(frames[2]);
+  int checked_previous_interval = 0;
   for (const auto& p : frames[4].points) {
     if (p.track_count == 1) continue;
-    const Eigen::Vector2d expected = (p.xyz.head<2>() - prev.at(p.id).xyz.head<2>()) / (kDt * 1e-9);
+    Eigen::Vector2d expected;
+    if (prev2.count(p.id)) {
+      expected = (prev.at(p.id).xyz.head<2>() - prev2.at(p.id).xyz.head<2>()) / (kDt * 1e-9);
+      ++checked_previous_interval;
+    } else {
+      expected = (p.xyz.head<2>() - prev.at(p.id).xyz.head<2>()) / (kDt * 1e-9);
+    }
     EXPECT_NEAR((p.velocity_per_s - expected).norm(), 0.0, 1e-9);
   }
+  EXPECT_GT(checked_previous_interval, 10);
   // Tracking ran on the unpublished image: counts went up by one per image.
   const auto f2 = byId(frames[2]);
   for (const auto& p : frames[4].points) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "vins/estimator/estimator.h"
+#include "vins/estimator/measurement_sync.h"
 #include "vins/sim/imu.h"
 #include "vins/sim/presets.h"
 #include "vins/sim/sequence.h"
@@ -26,6 +27,9 @@ struct SimRunOptions {
   int num_landmarks = 1500;
   int max_features = 150;
   uint32_t seed = 1;
+  double td_true_s = 0.0;
+  bool exact_velocity = false;  ///< true image velocities instead of the tracker's estimate
+  bool first_order_velocity = false;  ///< the original's velocity, sharing the current noise  ///< images stamped this much early: stamp + td = true (IMU) time
   double accel_random_walk = 3.0e-3;  ///< EuRoC's ADIS16448 datasheet values by default
   double gyro_random_walk = 1.9393e-05;
 };
@@ -37,6 +41,9 @@ struct SimRunResult {
   std::optional<int64_t> initialized_ns;
   int64_t start_ns = 0;
   int failures = 0;
+  double td_s = 0.0;
+  Eigen::Matrix3d R_b_c = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_b_c = Eigen::Vector3d::Zero();
 };
 
 /// Closed-form position + yaw alignment (4 DOF) of @p est onto @p gt; returns the RMSE [m].
@@ -110,22 +117,24 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
   SimRunResult result;
   result.start_ns = traj.start_ns;
   std::map<int64_t, int> track_count;
-  std::map<int64_t, Eigen::Vector2d> last_xy;
+  std::map<int64_t, Eigen::Vector2d> last_xy, last2_xy;
   const int64_t period = static_cast<int64_t>(1e9 / o.frame_rate_hz);
   std::size_t imu_index = 0;
   int64_t prev_frame_ns = traj.start_ns;
-  for (int64_t t = traj.start_ns; t <= end_ns; t += period) {
-    // IMU samples (prev_frame, t]; the first call gets the sample at the start.
-    std::vector<ImuSample> batch;
-    while (imu_index < imu.measured.size() && imu.measured[imu_index].t_ns <= t) {
+  vins::estimator::MeasurementSynchronizer sync;
+  const int64_t td_ns = static_cast<int64_t>(std::llround(o.td_true_s * 1e9));
+  const int64_t guard_ns = std::abs(td_ns) + 100'000'000;
+  for (int64_t t = traj.start_ns + guard_ns; t <= end_ns - guard_ns; t += period) {
+    // The IMU up to a little past the frame (the synchronizer cuts it at stamp + td estimate).
+    while (imu_index < imu.measured.size() && imu.measured[imu_index].t_ns <= t + guard_ns) {
       const auto& m = imu.measured[imu_index];
-      batch.push_back(ImuSample{m.t_ns, m.accel_m_s2, m.gyro_rad_s});
+      sync.addImu(ImuSample{m.t_ns, m.accel_m_s2, m.gyro_rad_s});
       ++imu_index;
     }
     const vins::sim::TrajectoryState truth = traj.spline.evaluateNs(t);
     const Eigen::Isometry3d T_c_w = (bodyPose(truth) * T_b_c).inverse();
     vins::tracker::FeatureFrame frame;
-    frame.t_ns = t;
+    frame.t_ns = t - td_ns;
     std::vector<std::pair<double, int64_t>> visible;
     for (std::size_t i = 0; i < landmarks.size(); ++i) {
       const Eigen::Vector3d X = T_c_w * landmarks[i];
@@ -149,26 +158,51 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
       p.uv_px = Eigen::Vector2d(u, v);
       p.xyz = Eigen::Vector3d((u - cx) / f, (v - cy) / f, 1.0);
       p.track_count = track_count.count(id) ? track_count[id] + 1 : 1;
-      if (last_xy.count(id)) {
-        p.velocity_per_s = (p.xyz.head<2>() - last_xy[id]) / (1e-9 * static_cast<double>(t - prev_frame_ns));
+      if (o.exact_velocity) {
+        // d(x/z, y/z)/dt of the true projection by a central difference over +-1 ms.
+        const auto project = [&](int64_t tt) {
+          const Eigen::Vector3d Xc =
+              (bodyPose(traj.spline.evaluateNs(tt)) * T_b_c).inverse() * landmarks[static_cast<std::size_t>(id)];
+          return Eigen::Vector2d(Xc.x() / Xc.z(), Xc.y() / Xc.z());
+        };
+        p.velocity_per_s = (project(t + 1'000'000) - project(t - 1'000'000)) / 2e-3;
+      } else if (last_xy.count(id)) {
+        const double h = 1e-9 * static_cast<double>(t - prev_frame_ns);
+        // As the tracker: the previous interval's velocity when there is one.
+        if (last2_xy.count(id) && !o.first_order_velocity) {
+          p.velocity_per_s = (last_xy[id] - last2_xy[id]) / h;
+        } else {
+          p.velocity_per_s = (p.xyz.head<2>() - last_xy[id]) / h;
+        }
       }
       next_count[id] = p.track_count;
       next_xy[id] = p.xyz.head<2>();
       frame.points.push_back(p);
     }
     track_count = next_count;
+    last2_xy.clear();
+    for (const auto& [id, xy] : next_xy) {
+      if (last_xy.count(id)) last2_xy[id] = last_xy[id];
+    }
     last_xy = next_xy;
-    frame.publish = t != traj.start_ns;
+    frame.publish = prev_frame_ns != traj.start_ns;
     prev_frame_ns = t;
     if (!frame.publish) continue;  // the tracker never publishes its first image
-    estimator.processFrame(frame, batch);
-    if (estimator.tracking()) {
-      result.estimates.push_back(estimator.newestState());
-      result.truth.push_back(truth);
-      const std::size_t k = std::min(imu_index, imu.gyro_bias_rad_s.size()) - 1;
-      result.true_gyro_bias.push_back(imu.gyro_bias_rad_s[k]);
+    sync.addFrame(frame);
+    while (auto m = sync.next(estimator.td_s())) {
+      estimator.processFrame(m->frame, m->imu);
+      if (estimator.tracking()) {
+        const int64_t t_true = m->frame.t_ns + td_ns;
+        result.estimates.push_back(estimator.newestState());
+        result.truth.push_back(traj.spline.evaluateNs(t_true));
+        const std::size_t k = static_cast<std::size_t>((t_true - traj.start_ns) / 5'000'000);
+        result.true_gyro_bias.push_back(imu.gyro_bias_rad_s[std::min(k, imu.gyro_bias_rad_s.size() - 1)]);
+      }
     }
   }
+  result.td_s = estimator.td_s();
+  result.R_b_c = estimator.R_b_c();
+  result.p_b_c = estimator.p_b_c();
   result.initialized_ns = estimator.firstInitializedNs();
   result.failures = estimator.failureCount();
   return result;

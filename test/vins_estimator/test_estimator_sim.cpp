@@ -90,5 +90,63 @@ TEST(EstimatorSim, InitializesFromAMovingStartAndTracks) {
   }
 }
 
+TEST(EstimatorSim, EstimatesTheTimeOffsetWithoutBias) {
+  // Images stamped td early; estimate_td from td = 0 (VINS: image stamp + td = IMU time). With the
+  // tracker's velocities (the previous interval's) the estimate is unbiased; with the original's
+  // (this position minus the previous one, sharing this position's noise) it comes out ~4.5 ms
+  // high at 10 Hz (the original's +2 ms at no offset): the last case, a negative control.
+  struct Case {
+    double td_true_s;
+    bool backward_difference;
+    double tolerance_s;
+  };
+  for (const Case& c : {Case{0.0, false, 1e-3}, Case{0.012, false, 1e-3}, Case{0.0, true, -1.0}}) {
+    vins_test::SimRunOptions o;
+    o.preset = "fast";
+    o.duration_s = 12.0;
+    o.td_true_s = c.td_true_s;
+    o.first_order_velocity = c.backward_difference;
+    EstimatorParams p = simParams();
+    p.estimate_td = true;
+    const vins_test::SimRunResult r = vins_test::runOnSimulation(p, EstimatorOptions{}, o);
+    const Errors e = evaluate(r, "time offset");
+    std::cout << "true td " << c.td_true_s * 1e3 << " ms, "
+              << (c.backward_difference ? "original's" : "previous-interval")
+              << " velocities: estimated " << r.td_s * 1e3 << " ms\n";
+    ASSERT_TRUE(r.initialized_ns.has_value());
+    EXPECT_LT(e.ate_m, 0.05);
+    if (c.tolerance_s > 0) {
+      EXPECT_NEAR(r.td_s, c.td_true_s, c.tolerance_s);
+    } else {
+      EXPECT_GT(r.td_s - c.td_true_s, 2e-3);
+    }
+  }
+}
+
+TEST(EstimatorSim, RefinesAPerturbedExtrinsic) {
+  // estimate_extrinsic 1: a guess 2 degrees and 3 cm off.
+  vins_test::SimRunOptions o;
+  o.preset = "fast";
+  o.duration_s = 12.0;
+  EstimatorParams p = simParams();
+  const Eigen::Matrix3d R_true = p.R_b_c;
+  const Eigen::Vector3d p_true = p.p_b_c;
+  p.extrinsic_mode = ExtrinsicMode::kRefine;
+  p.R_b_c = R_true * Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d(1, 1, 0).normalized())
+                         .toRotationMatrix();
+  p.p_b_c = p_true + Eigen::Vector3d(0.03, -0.02, 0.01);
+  const vins_test::SimRunResult r = vins_test::runOnSimulation(p, EstimatorOptions{}, o);
+  const Errors e = evaluate(r, "extrinsic refinement");
+  const double rot_err_deg =
+      Eigen::AngleAxisd(Eigen::Quaterniond(R_true.transpose() * r.R_b_c)).angle() * 180.0 / M_PI;
+  const double pos_err_m = (r.p_b_c - p_true).norm();
+  std::cout << "extrinsic after 12 s: rotation error " << rot_err_deg << " deg (start 2), "
+            << "translation error " << pos_err_m << " m (start 0.037)\n";
+  ASSERT_TRUE(r.initialized_ns.has_value());
+  EXPECT_LT(rot_err_deg, 0.5);
+  EXPECT_LT(pos_err_m, 0.015);
+  EXPECT_LT(e.ate_m, 0.08);
+}
+
 }  // namespace
 }  // namespace vins::estimator

@@ -18,9 +18,10 @@ struct FeaturePoint {
   /// z <= 1e-6 on the unit sphere (a fisheye lens beyond 90 degrees) this is instead the unit ray
   /// itself (|xyz| = 1, z <= 1e-6); such a point has zero velocity.
   Eigen::Vector3d xyz = Eigen::Vector3d(0.0, 0.0, 1.0);
-  /// d(x, y)/dt in normalized units per second: (xy now - xy in the previous processed image) /
-  /// dt for a point that was in the previous processed image (published or not), 0 for a point
-  /// detected in this image.
+  /// d(x, y)/dt in normalized units per second: over the interval between the two previous
+  /// processed images when the point was in both (so that it shares no noise with this image's
+  /// position, which would bias the time-offset estimate), else (xy now - xy before) / dt when it
+  /// was in the previous processed image (published or not), 0 for a point detected in this image.
   Eigen::Vector2d velocity_per_s = Eigen::Vector2d::Zero();
   /// Number of images the point has been seen in, counting every processed image (published or
   /// not) since its detection, which counts 1.

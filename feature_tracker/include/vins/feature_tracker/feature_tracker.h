@@ -97,6 +97,8 @@ class FeatureTracker {
     Eigen::Vector3d xyz = Eigen::Vector3d(0.0, 0.0, 1.0);
     Eigen::Vector3d prev_xyz = Eigen::Vector3d(0.0, 0.0, 1.0);
     bool has_prev = false;       ///< was in the previous processed image
+    Eigen::Vector3d prev2_xyz = Eigen::Vector3d(0.0, 0.0, 1.0);
+    bool has_prev2 = false;      ///< was also in the one before
     cv::Point2f ref_virtual_px;  ///< virtual-pinhole position in the last published image
     bool ref_valid = false;
   };
@@ -116,6 +118,7 @@ class FeatureTracker {
   std::vector<cv::Mat> prev_pyramid_;
   cv::Mat last_image_;
   bool have_prev_ = false;
+  std::int64_t prev2_t_ns_ = 0;  ///< stamp of the image before the previous one
   std::int64_t prev_t_ns_ = 0;
   std::int64_t next_id_ = 0;
   TrackerTimings timings_;
