@@ -94,4 +94,20 @@ std::string PinholeCamera::toString() const {
                              {"cy", params_.cy}});
 }
 
+PinholeParams eurocCam0Params() {
+  PinholeParams p;
+  p.camera_name = "cam0";
+  p.image_width = 752;
+  p.image_height = 480;
+  p.k1 = -0.28340811;
+  p.k2 = 0.07395907;
+  p.p1 = 0.00019359;
+  p.p2 = 1.76187114e-05;
+  p.fx = 458.654;
+  p.fy = 457.296;
+  p.cx = 367.215;
+  p.cy = 248.375;
+  return p;
+}
+
 }  // namespace vins::camera_models

@@ -71,18 +71,7 @@ void row(const char* name, const std::vector<double>& ms) {
 }
 
 vins::camera_models::CameraPtr eurocCam0() {
-  vins::camera_models::PinholeParams p;
-  p.camera_name = "cam0";
-  p.image_width = 752;
-  p.image_height = 480;
-  p.k1 = -0.28340811;
-  p.k2 = 0.07395907;
-  p.p1 = 0.00019359;
-  p.p2 = 1.76187114e-05;
-  p.fx = 458.654;
-  p.fy = 457.296;
-  p.cx = 367.215;
-  p.cy = 248.375;
+  vins::camera_models::PinholeParams p = vins::camera_models::eurocCam0Params();
   return std::make_shared<vins::camera_models::PinholeCamera>(p);
 }
 

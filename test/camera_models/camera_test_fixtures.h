@@ -17,19 +17,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 /// @brief EuRoC MAV cam0 (sensor.yaml of the dataset).
 inline vins::camera_models::PinholeParams eurocCam0Params() {
-  vins::camera_models::PinholeParams p;
-  p.camera_name = "cam0";
-  p.image_width = 752;
-  p.image_height = 480;
-  p.k1 = -0.28340811;
-  p.k2 = 0.07395907;
-  p.p1 = 0.00019359;
-  p.p2 = 1.76187114e-05;
-  p.fx = 458.654;
-  p.fy = 457.296;
-  p.cx = 367.215;
-  p.cy = 248.375;
-  return p;
+  return vins::camera_models::eurocCam0Params();
 }
 
 /// @brief A wide fisheye on a 752x480 sensor; theta_d is increasing on [0, pi] and the image

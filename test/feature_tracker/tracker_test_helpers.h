@@ -87,18 +87,7 @@ inline std::shared_ptr<const vins::camera_models::Camera> idealPinhole() {
 
 /// @brief EuRoC MAV cam0 (pinhole radial-tangential), from the dataset's sensor.yaml.
 inline std::shared_ptr<const vins::camera_models::Camera> eurocCam0() {
-  vins::camera_models::PinholeParams p;
-  p.camera_name = "cam0";
-  p.image_width = kCols;
-  p.image_height = kRows;
-  p.k1 = -0.28340811;
-  p.k2 = 0.07395907;
-  p.p1 = 0.00019359;
-  p.p2 = 1.76187114e-05;
-  p.fx = 458.654;
-  p.fy = 457.296;
-  p.cx = 367.215;
-  p.cy = 248.375;
+  vins::camera_models::PinholeParams p = vins::camera_models::eurocCam0Params();
   return std::make_shared<vins::camera_models::PinholeCamera>(p);
 }
 

@@ -37,18 +37,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--out") == 0) out = argv[i + 1];
   }
   cv::setNumThreads(1);
-  vins::camera_models::PinholeParams cp;
-  cp.camera_name = "cam0";
-  cp.image_width = 752;
-  cp.image_height = 480;
-  cp.k1 = -0.28340811;
-  cp.k2 = 0.07395907;
-  cp.p1 = 0.00019359;
-  cp.p2 = 1.76187114e-05;
-  cp.fx = 458.654;
-  cp.fy = 457.296;
-  cp.cx = 367.215;
-  cp.cy = 248.375;
+  vins::camera_models::PinholeParams cp = vins::camera_models::eurocCam0Params();
   auto camera = std::make_shared<vins::camera_models::PinholeCamera>(cp);
 
   auto t0 = std::chrono::steady_clock::now();

@@ -193,18 +193,7 @@ SimLens simLensFromName(const std::string& name) {
 camera_models::CameraPtr makeSimCamera(SimLens lens) {
   switch (lens) {
     case SimLens::kEurocPinhole: {
-      camera_models::PinholeParams p;
-      p.camera_name = "cam0";
-      p.image_width = 752;
-      p.image_height = 480;
-      p.k1 = -0.28340811;
-      p.k2 = 0.07395907;
-      p.p1 = 0.00019359;
-      p.p2 = 1.76187114e-05;
-      p.fx = 458.654;
-      p.fy = 457.296;
-      p.cx = 367.215;
-      p.cy = 248.375;
+      camera_models::PinholeParams p = camera_models::eurocCam0Params();
       return std::make_shared<camera_models::PinholeCamera>(p);
     }
     case SimLens::kKannalaBrandt: {

@@ -65,4 +65,8 @@ class PinholeCamera final : public Camera {
   double max_radius2_;  ///< radTanMonotonicRadiusSquared(distortion_)
 };
 
+/// @brief EuRoC MAV cam0 (MT9M034, 752x480), from the dataset's cam0/sensor.yaml: the camera of
+/// the shipped euroc_config.yaml, of the generated sequences and of the tests.
+PinholeParams eurocCam0Params();
+
 }  // namespace vins::camera_models
