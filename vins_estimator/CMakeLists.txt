@@ -25,3 +25,16 @@ target_link_libraries(vins_estimator PRIVATE opencv_core opencv_calib3d)
 install(TARGETS vins_estimator
   ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
   LIBRARY DESTINATION ${VINS_LIB_DESTINATION})
+
+# The node: rosrun vins vins_estimator _config_file:=<config>. The core library owns the target
+# name vins_estimator, so the executable target is vins_estimator_node with that output name.
+if(VINS_ROS_ENABLED)
+  add_executable(vins_estimator_node
+    ros/estimator_node.cpp
+    ros/conversions.cpp
+  )
+  set_target_properties(vins_estimator_node PROPERTIES OUTPUT_NAME vins_estimator)
+  target_include_directories(vins_estimator_node PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(vins_estimator_node PRIVATE vins_estimator opencv_core ${catkin_LIBRARIES})
+  install(TARGETS vins_estimator_node RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
+endif()

@@ -19,3 +19,7 @@ vins_add_gtest(vins_render_test
     test_texture.cpp
     test_render.cpp
   LIBS vins_render vins_test_common opencv_imgproc)
+
+install(TARGETS vins_render
+  ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
+  LIBRARY DESTINATION ${VINS_LIB_DESTINATION})

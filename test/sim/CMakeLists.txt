@@ -39,3 +39,9 @@ add_test(NAME sim_asl_to_rosbag
 set_tests_properties(sim_asl_to_rosbag PROPERTIES
   ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;VINS_SIM_GENERATE=$<TARGET_FILE:vins_sim_generate>"
   TIMEOUT 300)
+
+# The libraries vins_sim_generate links (installed with it, so that `rosrun vins
+# vins_sim_generate` and `make demo` work from the install tree).
+install(TARGETS vins_sim vins_sim_sequence
+  ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
+  LIBRARY DESTINATION ${VINS_LIB_DESTINATION})

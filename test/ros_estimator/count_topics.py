@@ -1,0 +1,100 @@
+#!/usr/bin/python3
+"""Counts the estimator node's outputs until Ctrl-C, then writes a JSON summary.
+
+    count_topics.py OUT_JSON
+
+For each topic: the number of messages and the first and last header stamps [ns]; for the
+odometry topics also the largest |‖q‖ - 1| and whether the stamps strictly increase, and for
+imu_propagate whether every value is finite. Uses /usr/bin/python3 with rospy (ROS from Debian).
+Debian ships the Python modules of std_msgs only, so the messages are taken as rospy.AnyMsg and
+the few fields needed are read from the ROS 1 wire format.
+"""
+import json
+import math
+import struct
+import sys
+
+import rospy
+
+NS = "/vins_estimator/"
+ODOMETRY, POINT_CLOUD, OTHER = "nav_msgs/Odometry", "sensor_msgs/PointCloud", "other"
+TOPICS = {
+    NS + "odometry": ODOMETRY,
+    NS + "imu_propagate": ODOMETRY,
+    NS + "camera_pose": ODOMETRY,
+    NS + "extrinsic": ODOMETRY,
+    NS + "keyframe_pose": ODOMETRY,
+    NS + "keyframe_point": POINT_CLOUD,
+    NS + "point_cloud": POINT_CLOUD,
+    NS + "path": OTHER,
+    "/imu0": OTHER,
+}
+
+
+def read_header(buf):
+    """(stamp [ns], offset after the header) of a message starting with std_msgs/Header."""
+    _seq, sec, nsec, n = struct.unpack_from("<IIII", buf, 0)
+    return sec * 1_000_000_000 + nsec, 16 + n
+
+
+def read_string(buf, offset):
+    (n,) = struct.unpack_from("<I", buf, offset)
+    return buf[offset + 4:offset + 4 + n].decode(), offset + 4 + n
+
+
+class Counter:
+    def __init__(self, topic):
+        self.count = 0
+        self.first_ns = None
+        self.last_ns = None
+        self.increasing = True
+        self.max_q_err = 0.0
+        self.finite = True
+        self.points = 0
+        self.kind = TOPICS[topic]
+        rospy.Subscriber(topic, rospy.AnyMsg, self.callback, queue_size=5000)
+
+    def callback(self, msg):
+        buf = msg._buff
+        t, offset = read_header(buf)
+        if self.last_ns is not None and t <= self.last_ns:
+            self.increasing = False
+        if self.first_ns is None:
+            self.first_ns = t
+        self.last_ns = t
+        self.count += 1
+        if self.kind == ODOMETRY:
+            _child, offset = read_string(buf, offset)
+            vals = struct.unpack_from("<7d", buf, offset)  # position x y z, orientation x y z w
+            if not all(math.isfinite(v) for v in vals):
+                self.finite = False
+            else:
+                n = math.sqrt(sum(v * v for v in vals[3:7]))
+                self.max_q_err = max(self.max_q_err, abs(n - 1.0))
+        elif self.kind == POINT_CLOUD:
+            (n,) = struct.unpack_from("<I", buf, offset)
+            self.points += n
+
+    def summary(self):
+        return {"count": self.count, "first_ns": self.first_ns, "last_ns": self.last_ns,
+                "increasing": self.increasing, "max_q_err": self.max_q_err,
+                "finite": self.finite, "points": self.points}
+
+
+def main():
+    out = sys.argv[1]
+    rospy.init_node("vins_test_counter", anonymous=True)
+    counters = {t: Counter(t) for t in TOPICS}
+
+    def write():
+        with open(out, "w") as f:
+            json.dump({t: c.summary() for t, c in counters.items()}, f, indent=1)
+
+    rospy.on_shutdown(write)
+    rospy.Timer(rospy.Duration(1.0), lambda _: write())
+    rospy.spin()
+    write()
+
+
+if __name__ == "__main__":
+    main()

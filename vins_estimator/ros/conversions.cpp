@@ -1,0 +1,177 @@
+#include "conversions.h"
+
+#include <geometry_msgs/Point32.h>
+#include <sensor_msgs/ChannelFloat32.h>
+
+#include <array>
+#include <cmath>
+
+namespace vins::estimator::ros_conversions {
+
+namespace {
+
+bool finite3(double x, double y, double z) {
+  return std::isfinite(x) && std::isfinite(y) && std::isfinite(z);
+}
+
+geometry_msgs::Point32 toPoint32(const Eigen::Vector3d& p) {
+  geometry_msgs::Point32 q;
+  q.x = static_cast<float>(p.x());
+  q.y = static_cast<float>(p.y());
+  q.z = static_cast<float>(p.z());
+  return q;
+}
+
+}  // namespace
+
+std::int64_t stampNs(const std_msgs::Header& header) {
+  return static_cast<std::int64_t>(header.stamp.sec) * 1'000'000'000LL +
+         static_cast<std::int64_t>(header.stamp.nsec);
+}
+
+ros::Time toRosTime(std::int64_t t_ns) {
+  ros::Time t;
+  t.fromNSec(t_ns > 0 ? static_cast<std::uint64_t>(t_ns) : 0U);
+  return t;
+}
+
+std::optional<ImuSample> toImuSample(const sensor_msgs::Imu& msg) {
+  const auto& a = msg.linear_acceleration;
+  const auto& w = msg.angular_velocity;
+  if (!finite3(a.x, a.y, a.z) || !finite3(w.x, w.y, w.z)) return std::nullopt;
+  ImuSample s;
+  s.t_ns = stampNs(msg.header);
+  s.acc_mps2 = Eigen::Vector3d(a.x, a.y, a.z);
+  s.gyr_radps = Eigen::Vector3d(w.x, w.y, w.z);
+  return s;
+}
+
+std::optional<tracker::FeatureFrame> fromFeatureCloud(const sensor_msgs::PointCloud& msg,
+                                                      std::string* error) {
+  const std::array<const char*, 5> names = {"id_of_point", "u_of_point", "v_of_point",
+                                            "velocity_x_of_point", "velocity_y_of_point"};
+  std::array<const std::vector<float>*, 5> ch{};
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    for (const sensor_msgs::ChannelFloat32& channel : msg.channels) {
+      if (channel.name == names[c]) ch[c] = &channel.values;
+    }
+    if (ch[c] == nullptr) {
+      *error = std::string("no channel '") + names[c] + "'";
+      return std::nullopt;
+    }
+    if (ch[c]->size() != msg.points.size()) {
+      *error = std::string("channel '") + names[c] + "' has " + std::to_string(ch[c]->size()) +
+               " values for " + std::to_string(msg.points.size()) + " points";
+      return std::nullopt;
+    }
+  }
+  tracker::FeatureFrame frame;
+  frame.t_ns = stampNs(msg.header);
+  frame.publish = true;
+  frame.points.reserve(msg.points.size());
+  for (std::size_t i = 0; i < msg.points.size(); ++i) {
+    const geometry_msgs::Point32& q = msg.points[i];
+    tracker::FeaturePoint p;
+    p.id = static_cast<std::int64_t>(std::llround((*ch[0])[i]));
+    p.xyz = Eigen::Vector3d(q.x, q.y, q.z);
+    p.uv_px = Eigen::Vector2d((*ch[1])[i], (*ch[2])[i]);
+    p.velocity_per_s = Eigen::Vector2d((*ch[3])[i], (*ch[4])[i]);
+    p.track_count = 2;
+    if (!p.xyz.allFinite() || !p.uv_px.allFinite() || !p.velocity_per_s.allFinite() ||
+        !std::isfinite((*ch[0])[i])) {
+      *error = "point " + std::to_string(i) + " is not finite";
+      return std::nullopt;
+    }
+    frame.points.push_back(p);
+  }
+  return frame;
+}
+
+geometry_msgs::Pose toPose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  geometry_msgs::Pose pose;
+  pose.position.x = p.x();
+  pose.position.y = p.y();
+  pose.position.z = p.z();
+  pose.orientation.w = q.w();
+  pose.orientation.x = q.x();
+  pose.orientation.y = q.y();
+  pose.orientation.z = q.z();
+  return pose;
+}
+
+nav_msgs::Odometry toOdometry(const Eigen::Vector3d& p, const Eigen::Quaterniond& q,
+                              const ros::Time& stamp, const std::string& frame_id,
+                              const std::string& child_frame_id) {
+  nav_msgs::Odometry odom;
+  odom.header.stamp = stamp;
+  odom.header.frame_id = frame_id;
+  odom.child_frame_id = child_frame_id;
+  odom.pose.pose = toPose(p, q);
+  return odom;
+}
+
+nav_msgs::Odometry toOdometry(const NavState& state, const ros::Time& stamp,
+                              const std::string& frame_id, const std::string& child_frame_id) {
+  nav_msgs::Odometry odom = toOdometry(state.p_w_b, state.q_w_b, stamp, frame_id, child_frame_id);
+  odom.twist.twist.linear.x = state.v_w.x();
+  odom.twist.twist.linear.y = state.v_w.y();
+  odom.twist.twist.linear.z = state.v_w.z();
+  return odom;
+}
+
+geometry_msgs::TransformStamped toTransform(const Eigen::Vector3d& p, const Eigen::Quaterniond& q,
+                                            const ros::Time& stamp, const std::string& parent,
+                                            const std::string& child) {
+  geometry_msgs::TransformStamped t;
+  t.header.stamp = stamp;
+  t.header.frame_id = parent;
+  t.child_frame_id = child;
+  t.transform.translation.x = p.x();
+  t.transform.translation.y = p.y();
+  t.transform.translation.z = p.z();
+  t.transform.rotation.w = q.w();
+  t.transform.rotation.x = q.x();
+  t.transform.rotation.y = q.y();
+  t.transform.rotation.z = q.z();
+  return t;
+}
+
+sensor_msgs::PointCloud toPointCloud(const std::vector<Eigen::Vector3d>& points_w,
+                                     const ros::Time& stamp, const std::string& frame_id) {
+  sensor_msgs::PointCloud cloud;
+  cloud.header.stamp = stamp;
+  cloud.header.frame_id = frame_id;
+  cloud.points.reserve(points_w.size());
+  for (const Eigen::Vector3d& p : points_w) cloud.points.push_back(toPoint32(p));
+  return cloud;
+}
+
+sensor_msgs::PointCloud toKeyframePoints(const FeatureManager& features, int frame_index,
+                                         const std::vector<Eigen::Matrix3d>& R_w_b,
+                                         const std::vector<Eigen::Vector3d>& p_w_b,
+                                         const Eigen::Matrix3d& R_b_c, const Eigen::Vector3d& p_b_c,
+                                         const ros::Time& stamp) {
+  sensor_msgs::PointCloud cloud;
+  cloud.header.stamp = stamp;
+  cloud.header.frame_id = "world";
+  for (const FeatureTrack& t : features.tracks()) {
+    if (t.state != FeatureTrack::State::kSolved || t.depth_m <= 0.0) continue;
+    if (t.start_frame >= frame_index || t.endFrame() < frame_index) continue;
+    const auto s = static_cast<std::size_t>(t.start_frame);
+    if (s >= R_w_b.size() || s >= p_w_b.size()) continue;
+    const Eigen::Vector3d& x0 = t.observations.front().xyz;
+    const Eigen::Vector3d p_c = x0 / x0.z() * t.depth_m;
+    const Eigen::Vector3d p_w = R_w_b[s] * (R_b_c * p_c + p_b_c) + p_w_b[s];
+    const FeatureObservation& obs =
+        t.observations[static_cast<std::size_t>(frame_index - t.start_frame)];
+    cloud.points.push_back(toPoint32(p_w));
+    sensor_msgs::ChannelFloat32 ch;
+    ch.values = {static_cast<float>(obs.xyz.x()), static_cast<float>(obs.xyz.y()),
+                 static_cast<float>(obs.uv_px.x()), static_cast<float>(obs.uv_px.y()),
+                 static_cast<float>(t.id)};
+    cloud.channels.push_back(std::move(ch));
+  }
+  return cloud;
+}
+
+}  // namespace vins::estimator::ros_conversions

@@ -1,0 +1,74 @@
+#pragma once
+/// @file
+/// @brief ROS message conversions of the estimator node (the only estimator code that knows ROS).
+
+#include <geometry_msgs/Pose.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/time.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/PointCloud.h>
+#include <std_msgs/Header.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vins/estimator/feature_manager.h"
+#include "vins/estimator/imu_propagator.h"
+#include "vins/estimator/imu_types.h"
+#include "vins/feature_tracker/feature_frame.h"
+
+namespace vins::estimator::ros_conversions {
+
+/// @brief The stamp of @p header in integer nanoseconds.
+std::int64_t stampNs(const std_msgs::Header& header);
+/// @brief Integer nanoseconds as a ros::Time (negative stamps clamp to 0).
+ros::Time toRosTime(std::int64_t t_ns);
+
+/// @brief The sample of a sensor_msgs/Imu (linear_acceleration = specific force [m/s^2],
+/// angular_velocity [rad/s]); nullopt when a value is NaN or infinite.
+std::optional<ImuSample> toImuSample(const sensor_msgs::Imu& msg);
+
+/// @brief The FeatureFrame of VINS-Mono's `feature` message (points = (x, y, 1); channels
+/// id_of_point, u_of_point, v_of_point, velocity_x_of_point, velocity_y_of_point, found by name).
+/// The message carries only points tracked at least twice, not their count: track_count is set to
+/// 2 (publishable). The frame has publish = true and restart = false. Returns nullopt, with a
+/// reason in @p error, when a channel is missing, its length differs from the points', or a value
+/// is not finite.
+std::optional<tracker::FeatureFrame> fromFeatureCloud(const sensor_msgs::PointCloud& msg,
+                                                      std::string* error);
+
+geometry_msgs::Pose toPose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q);
+
+/// @brief Odometry with pose (p_w_b, q_w_b) and linear twist v_w of @p state, in @p frame_id.
+nav_msgs::Odometry toOdometry(const NavState& state, const ros::Time& stamp,
+                              const std::string& frame_id, const std::string& child_frame_id);
+/// @brief Odometry of a pose only (zero twist).
+nav_msgs::Odometry toOdometry(const Eigen::Vector3d& p, const Eigen::Quaterniond& q,
+                              const ros::Time& stamp, const std::string& frame_id,
+                              const std::string& child_frame_id);
+
+geometry_msgs::TransformStamped toTransform(const Eigen::Vector3d& p, const Eigen::Quaterniond& q,
+                                            const ros::Time& stamp, const std::string& parent,
+                                            const std::string& child);
+
+/// @brief A PointCloud of world points, without channels.
+sensor_msgs::PointCloud toPointCloud(const std::vector<Eigen::Vector3d>& points_w,
+                                     const ros::Time& stamp, const std::string& frame_id);
+
+/// @brief The original's `keyframe_point` for window frame @p frame_index: every solved feature
+/// that starts before it and is observed in it, as its world point (from its depth in its start
+/// frame); one channel per point holding [x, y (normalized, in that frame), u, v (pixels), id]
+/// (VINS-Mono's layout, read by the pose graph).
+/// @p R_w_b and @p p_w_b are the window's body poses (index = window slot).
+sensor_msgs::PointCloud toKeyframePoints(const FeatureManager& features, int frame_index,
+                                         const std::vector<Eigen::Matrix3d>& R_w_b,
+                                         const std::vector<Eigen::Vector3d>& p_w_b,
+                                         const Eigen::Matrix3d& R_b_c, const Eigen::Vector3d& p_b_c,
+                                         const ros::Time& stamp);
+
+}  // namespace vins::estimator::ros_conversions

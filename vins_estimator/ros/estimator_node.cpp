@@ -1,0 +1,392 @@
+// rosrun vins vins_estimator _config_file:=<vins config>
+//
+// Thin ROS node around vins::estimator::Estimator. Subscribes `imu_topic` (sensor_msgs/Imu),
+// /feature_tracker/feature (sensor_msgs/PointCloud) and /feature_tracker/restart (std_msgs/Bool);
+// publishes under ~ (VINS-Mono's names): imu_propagate (IMU rate), odometry, path, camera_pose,
+// point_cloud, extrinsic, keyframe_pose, keyframe_point, and tf world->body, body->camera; writes
+// <output_path>/vins_result_no_loop.csv like the offline runner.
+//
+// Threads: the ROS callbacks (ros::spin) only convert and queue; one worker owns the
+// MeasurementSynchronizer and the Estimator. The IMU-rate output is propagated in the IMU
+// callback from the newest optimized state, which the worker re-seeds after every frame
+// (guarded by its own mutex). Ctrl-C: spin returns, the worker is stopped and joined, the result
+// file is flushed, exit 0.
+#include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/PointCloud.h>
+#include <std_msgs/Bool.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <deque>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <memory>
+#include <mutex>
+#include <opencv2/core.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "conversions.h"
+#include "measurement_buffer.h"
+#include "vins/estimator/estimator.h"
+#include "vins/estimator/estimator_params.h"
+#include "vins/estimator/imu_propagator.h"
+#include "vins/estimator/measurement_sync.h"
+
+namespace {
+
+namespace conv = vins::estimator::ros_conversions;
+namespace est = vins::estimator;
+using est::ros_node::Measurement;
+using est::ros_node::MeasurementBuffer;
+using est::ros_node::RestartRequest;
+
+/// IMU samples kept for re-propagating after a re-seed (about 20 s at 200 Hz).
+constexpr std::size_t kMaxRecentImu = 4000;
+
+/// VINS-Mono's vins_result_no_loop.csv row (as the offline runner), with an exact integer stamp.
+void writeResultRow(std::ostream& out, const est::NavState& s, std::int64_t t_ns) {
+  out << t_ns << std::setprecision(9) << std::fixed << "," << s.p_w_b.x() << "," << s.p_w_b.y()
+      << "," << s.p_w_b.z() << "," << s.q_w_b.w() << "," << s.q_w_b.x() << "," << s.q_w_b.y() << ","
+      << s.q_w_b.z() << "," << s.v_w.x() << "," << s.v_w.y() << "," << s.v_w.z() << ",\n";
+  out.unsetf(std::ios::fixed);
+}
+
+/// extrinsic_parameter.csv (OpenCV YAML, as the original) when the extrinsic is estimated.
+void writeExtrinsic(const std::string& path, const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
+  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  cv::Mat Rm(3, 3, CV_64F), tm(3, 1, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) Rm.at<double>(r, c) = R(r, c);
+    tm.at<double>(r, 0) = t(r);
+  }
+  fs << "extrinsicRotation" << Rm << "extrinsicTranslation" << tm;
+}
+
+class EstimatorNode {
+ public:
+  EstimatorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, const est::EstimatorParams& params)
+      : params_(params),
+        estimator_(params),
+        result_(params.resultNoLoopPath()),
+        propagator_(est::gravityWorld(params.g_norm)) {
+    if (!result_) throw std::runtime_error(params.resultNoLoopPath() + ": cannot be written");
+    imu_propagate_pub_ = pnh.advertise<nav_msgs::Odometry>("imu_propagate", 1000);
+    odometry_pub_ = pnh.advertise<nav_msgs::Odometry>("odometry", 1000);
+    path_pub_ = pnh.advertise<nav_msgs::Path>("path", 1000);
+    camera_pose_pub_ = pnh.advertise<nav_msgs::Odometry>("camera_pose", 1000);
+    point_cloud_pub_ = pnh.advertise<sensor_msgs::PointCloud>("point_cloud", 1000);
+    extrinsic_pub_ = pnh.advertise<nav_msgs::Odometry>("extrinsic", 1000);
+    keyframe_pose_pub_ = pnh.advertise<nav_msgs::Odometry>("keyframe_pose", 1000);
+    keyframe_point_pub_ = pnh.advertise<sensor_msgs::PointCloud>("keyframe_point", 1000);
+    path_.header.frame_id = "world";
+    imu_sub_ = nh.subscribe(params.imu_topic, 2000, &EstimatorNode::onImu, this,
+                            ros::TransportHints().tcpNoDelay());
+    feature_sub_ = nh.subscribe("/feature_tracker/feature", 2000, &EstimatorNode::onFeature, this);
+    restart_sub_ = nh.subscribe("/feature_tracker/restart", 100, &EstimatorNode::onRestart, this);
+    // Last: nothing after it may throw, or the joinable thread would terminate the process.
+    worker_ = std::thread([this] { run(); });
+    ROS_INFO("vins_estimator: IMU on %s, features on /feature_tracker/feature, writing %s",
+             params.imu_topic.c_str(), params.resultNoLoopPath().c_str());
+  }
+
+  ~EstimatorNode() { shutdown(); }
+  EstimatorNode(const EstimatorNode&) = delete;
+  EstimatorNode& operator=(const EstimatorNode&) = delete;
+
+  /// @brief Stops the subscriptions and the worker (joined), flushes the result file and prints
+  /// a summary. Idempotent.
+  void shutdown() {
+    if (stopped_) return;
+    stopped_ = true;
+    imu_sub_.shutdown();
+    feature_sub_.shutdown();
+    restart_sub_.shutdown();
+    buffer_.shutdown();
+    if (worker_.joinable()) worker_.join();
+    result_.flush();
+    result_.close();
+    if (params_.extrinsic_mode != est::ExtrinsicMode::kFixed) {
+      try {
+        writeExtrinsic(params_.extrinsicResultPath(), estimator_.R_b_c(), estimator_.p_b_c());
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "vins_estimator: %s: %s\n", params_.extrinsicResultPath().c_str(),
+                     e.what());
+      }
+    }
+    const est::SyncStats& sync = sync_.stats();
+    // One line a test can parse: the counts of the whole run. Plain stdout: after ros::shutdown()
+    // rosconsole no longer prints.
+    std::printf(
+        "vins_estimator summary: imu_received=%lld imu_dropped_nonfinite=%lld "
+        "imu_dropped_out_of_order=%lld imu_propagate_published=%lld feature_msgs=%lld "
+        "feature_msgs_dropped=%lld frames_processed=%lld frames_tracked=%lld restarts=%lld "
+        "failure_resets=%d frames_before_imu=%lld\n",
+        ll(imu_received_), ll(imu_nonfinite_), ll(imu_out_of_order_), ll(imu_propagated_),
+        ll(feature_msgs_), ll(feature_dropped_), ll(frames_processed_), ll(frames_tracked_),
+        ll(restarts_), estimator_.failureCount(), ll(sync.frames_before_imu));
+    std::fflush(stdout);
+  }
+
+ private:
+  static long long ll(const std::atomic<std::int64_t>& v) {
+    return static_cast<long long>(v.load());
+  }
+  static long long ll(std::int64_t v) { return static_cast<long long>(v); }
+
+  // ---- callbacks (ros::spin thread) ----
+
+  void onImu(const sensor_msgs::ImuConstPtr& msg) {
+    const std::optional<est::ImuSample> sample = conv::toImuSample(*msg);
+    if (!sample) {
+      ++imu_nonfinite_;
+      ROS_WARN_THROTTLE(5.0, "vins_estimator: IMU sample dropped: NaN or inf (%lld dropped so far)",
+                        ll(imu_nonfinite_));
+      return;
+    }
+    if (sample->t_ns <= last_imu_ns_) {
+      ++imu_out_of_order_;
+      ROS_WARN_THROTTLE(5.0,
+                        "vins_estimator: IMU sample dropped: stamp %.9f not after %.9f "
+                        "(%lld out of order so far)",
+                        1e-9 * static_cast<double>(sample->t_ns),
+                        1e-9 * static_cast<double>(last_imu_ns_), ll(imu_out_of_order_));
+      return;
+    }
+    last_imu_ns_ = sample->t_ns;
+    ++imu_received_;
+    buffer_.push(*sample);
+
+    std::optional<est::NavState> state;
+    {
+      std::lock_guard<std::mutex> lock(propagate_mutex_);
+      recent_imu_.push_back(*sample);
+      if (recent_imu_.size() > kMaxRecentImu) recent_imu_.pop_front();
+      if (propagator_.initialized()) state = propagator_.propagate(*sample);
+    }
+    if (state) {
+      imu_propagate_pub_.publish(
+          conv::toOdometry(*state, conv::toRosTime(state->t_ns), "world", "body"));
+      ++imu_propagated_;
+    }
+  }
+
+  void onFeature(const sensor_msgs::PointCloudConstPtr& msg) {
+    ++feature_msgs_;
+    std::string error;
+    std::optional<vins::tracker::FeatureFrame> frame = conv::fromFeatureCloud(*msg, &error);
+    if (!frame) {
+      ++feature_dropped_;
+      ROS_WARN_THROTTLE(5.0, "vins_estimator: feature message dropped: %s (%lld dropped so far)",
+                        error.c_str(), ll(feature_dropped_));
+      return;
+    }
+    if (frame->t_ns <= last_frame_ns_) {
+      ++feature_dropped_;
+      ROS_WARN_THROTTLE(5.0,
+                        "vins_estimator: feature message dropped: stamp not after the previous "
+                        "one (%lld dropped so far)",
+                        ll(feature_dropped_));
+      return;
+    }
+    last_frame_ns_ = frame->t_ns;
+    buffer_.push(std::move(*frame));
+  }
+
+  void onRestart(const std_msgs::BoolConstPtr& msg) {
+    if (!msg->data) return;
+    ROS_WARN("vins_estimator: restart requested by the feature tracker: resetting the estimator");
+    ++restarts_;
+    last_frame_ns_ = INT64_MIN;
+    buffer_.push(RestartRequest{});
+  }
+
+  // ---- worker thread ----
+
+  void run() {
+    std::vector<Measurement> batch;
+    while (buffer_.waitAndTake(&batch)) {
+      for (Measurement& m : batch) {
+        if (buffer_.isShutdown()) return;
+        if (auto* imu = std::get_if<est::ImuSample>(&m)) {
+          sync_.addImu(*imu);
+        } else if (auto* frame = std::get_if<vins::tracker::FeatureFrame>(&m)) {
+          sync_.addFrame(*frame);
+        } else {
+          restart();
+          continue;
+        }
+        while (std::optional<est::SyncedMeasurement> s = sync_.next(estimator_.td_s())) {
+          processOne(*s);
+        }
+      }
+      batch.clear();
+    }
+  }
+
+  void restart() {
+    sync_.clearFrames();
+    estimator_.reset();
+    std::lock_guard<std::mutex> lock(propagate_mutex_);
+    propagator_.clear();
+  }
+
+  void processOne(const est::SyncedMeasurement& s) {
+    const int failures_before = estimator_.failureCount();
+    try {
+      estimator_.processFrame(s.frame, s.imu);
+    } catch (const std::exception& e) {
+      ROS_ERROR("vins_estimator: frame %.9f failed (%s): resetting the estimator",
+                1e-9 * static_cast<double>(s.frame.t_ns), e.what());
+      restart();
+      return;
+    }
+    ++frames_processed_;
+    if (estimator_.failureCount() != failures_before) {
+      ROS_WARN("vins_estimator: failure detected (%s): the estimator was reset (%d so far)",
+               est::failureReasonName(estimator_.lastFailure()), estimator_.failureCount());
+    }
+    if (!estimator_.tracking()) {
+      std::lock_guard<std::mutex> lock(propagate_mutex_);
+      propagator_.clear();
+      return;
+    }
+    ++frames_tracked_;
+    const est::NavState state = estimator_.newestState();
+    writeResultRow(result_, state, s.frame.t_ns);
+    result_.flush();
+    reseedPropagator(state, s);
+    if (ros::ok()) publish(state, s.frame.t_ns);
+  }
+
+  /// The propagator restarts from the newest state at its IMU-clock time (the last sample of the
+  /// frame's IMU, interpolated at stamp + td) and catches up with the samples received since.
+  void reseedPropagator(const est::NavState& state, const est::SyncedMeasurement& s) {
+    if (s.imu.empty()) return;
+    est::NavState seed = state;
+    seed.t_ns = s.imu.back().t_ns;
+    std::lock_guard<std::mutex> lock(propagate_mutex_);
+    if (!propagator_.reset(seed, s.imu.back())) {
+      ROS_WARN_THROTTLE(5.0, "vins_estimator: newest state not finite: no imu_propagate");
+      return;
+    }
+    while (!recent_imu_.empty() && recent_imu_.front().t_ns <= seed.t_ns) recent_imu_.pop_front();
+    for (const est::ImuSample& sample : recent_imu_) propagator_.propagate(sample);
+  }
+
+  void publish(const est::NavState& state, std::int64_t t_ns) {
+    const ros::Time stamp = conv::toRosTime(t_ns);
+    const Eigen::Quaterniond q_b_c(estimator_.R_b_c());
+    const Eigen::Vector3d& p_b_c = estimator_.p_b_c();
+
+    const nav_msgs::Odometry odom = conv::toOdometry(state, stamp, "world", "body");
+    odometry_pub_.publish(odom);
+
+    geometry_msgs::PoseStamped pose;
+    pose.header = odom.header;
+    pose.pose = odom.pose.pose;
+    path_.header.stamp = stamp;
+    path_.poses.push_back(pose);
+    path_pub_.publish(path_);
+
+    const Eigen::Quaterniond q_w_c = (state.q_w_b * q_b_c).normalized();
+    const Eigen::Vector3d p_w_c = state.p_w_b + state.q_w_b * p_b_c;
+    camera_pose_pub_.publish(conv::toOdometry(p_w_c, q_w_c, stamp, "world", "camera"));
+    extrinsic_pub_.publish(conv::toOdometry(p_b_c, q_b_c.normalized(), stamp, "world", "camera"));
+    point_cloud_pub_.publish(conv::toPointCloud(estimator_.windowPoints(), stamp, "world"));
+
+    tf_.sendTransform(conv::toTransform(state.p_w_b, state.q_w_b, stamp, "world", "body"));
+    tf_.sendTransform(conv::toTransform(p_b_c, q_b_c.normalized(), stamp, "body", "camera"));
+
+    publishKeyframe();
+  }
+
+  /// As the original: when the oldest frame was marginalized (the second newest became a
+  /// keyframe), window frame window_size - 2 (its pose and its points) goes to the pose graph.
+  void publishKeyframe() {
+    if (estimator_.lastMarginalization() != est::Estimator::Marginalization::kOld) return;
+    const int k = params_.window_size - 2;
+    if (k < 0 || k > estimator_.frameCount()) return;
+    std::vector<Eigen::Matrix3d> R_w_b;
+    std::vector<Eigen::Vector3d> p_w_b;
+    for (int i = 0; i <= estimator_.frameCount(); ++i) {
+      const est::NavState s = estimator_.windowState(i);
+      R_w_b.push_back(s.q_w_b.toRotationMatrix());
+      p_w_b.push_back(s.p_w_b);
+    }
+    const est::NavState key = estimator_.windowState(k);
+    const ros::Time stamp = conv::toRosTime(key.t_ns);
+    keyframe_pose_pub_.publish(conv::toOdometry(key.p_w_b, key.q_w_b, stamp, "world", "body"));
+    keyframe_point_pub_.publish(conv::toKeyframePoints(
+        estimator_.features(), k, R_w_b, p_w_b, estimator_.R_b_c(), estimator_.p_b_c(), stamp));
+  }
+
+  const est::EstimatorParams params_;
+  // Worker-owned.
+  est::Estimator estimator_;
+  est::MeasurementSynchronizer sync_;
+  std::ofstream result_;
+  nav_msgs::Path path_;
+  tf2_ros::TransformBroadcaster tf_;
+  // Shared between the IMU callback and the worker, under propagate_mutex_.
+  std::mutex propagate_mutex_;
+  est::ImuPropagator propagator_;
+  std::deque<est::ImuSample> recent_imu_;
+  // Callback-owned.
+  std::int64_t last_imu_ns_ = INT64_MIN;
+  std::int64_t last_frame_ns_ = INT64_MIN;
+
+  MeasurementBuffer buffer_;
+  std::thread worker_;
+  bool stopped_ = false;
+
+  std::atomic<std::int64_t> imu_received_{0}, imu_nonfinite_{0}, imu_out_of_order_{0},
+      imu_propagated_{0}, feature_msgs_{0}, feature_dropped_{0}, frames_processed_{0},
+      frames_tracked_{0}, restarts_{0};
+
+  ros::Publisher imu_propagate_pub_, odometry_pub_, path_pub_, camera_pose_pub_, point_cloud_pub_,
+      extrinsic_pub_, keyframe_pose_pub_, keyframe_point_pub_;
+  ros::Subscriber imu_sub_, feature_sub_, restart_sub_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "vins_estimator");
+  ros::NodeHandle nh;
+  ros::NodeHandle pnh("~");
+  std::string config_file;
+  if (!pnh.getParam("config_file", config_file) || config_file.empty()) {
+    ROS_FATAL(
+        "vins_estimator: the private parameter ~config_file is not set (e.g. "
+        "_config_file:=config/euroc/euroc_config.yaml)");
+    return 1;
+  }
+  std::unique_ptr<EstimatorNode> node;
+  try {
+    const est::EstimatorParams params = est::EstimatorParams::fromYaml(config_file);
+    std::ostringstream os;
+    params.print(os);
+    ROS_INFO("%s", os.str().c_str());
+    std::filesystem::create_directories(params.output_path);
+    node = std::make_unique<EstimatorNode>(nh, pnh, params);
+  } catch (const std::exception& e) {
+    ROS_FATAL("vins_estimator: %s", e.what());
+    return 1;
+  }
+  ros::spin();
+  node->shutdown();
+  node.reset();
+  return 0;
+}
