@@ -32,6 +32,9 @@ void usage(std::ostream& os) {
         "  --image-noise SIGMA   grey levels (default 1)\n"
         "  --exposure-change A   slow gain change of +-A (default 0)\n"
         "  --zero-noise          noise- and bias-free IMU\n"
+        "  --gyr-noise D --acc-noise D --gyr-walk W --acc-walk W\n"
+        "                        IMU noise densities and bias random walks (default EuRoC's\n"
+        "                        ADIS16448: 1.6968e-4, 2.0e-3, 1.9393e-5, 3.0e-3)\n"
         "  --depth               also write mav0/cam0/depth/<stamp>.png (uint16, z in mm)\n"
         "  --imu-only            no images (IMU, ground truth, config)\n"
         "  --data DIR            folder holding euroc_gt/ for the replays (default "
@@ -97,6 +100,14 @@ int main(int argc, char** argv) {
         options.exposure_change = toDouble(a, value());
       } else if (a == "--zero-noise") {
         options.imu.zero_noise = true;
+      } else if (a == "--gyr-noise") {
+        options.imu.gyroscope_noise_density = toDouble(a, value());
+      } else if (a == "--acc-noise") {
+        options.imu.accelerometer_noise_density = toDouble(a, value());
+      } else if (a == "--gyr-walk") {
+        options.imu.gyroscope_random_walk = toDouble(a, value());
+      } else if (a == "--acc-walk") {
+        options.imu.accelerometer_random_walk = toDouble(a, value());
       } else if (a == "--depth") {
         options.write_depth = true;
       } else if (a == "--imu-only") {
