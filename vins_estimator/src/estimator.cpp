@@ -200,8 +200,6 @@ void Estimator::rememberNewest() {
   const Slot& s = slots_[static_cast<std::size_t>(window_size_)];
   last_R_ = s.R;
   last_p_ = s.p;
-  last_R0_ = slots_[0].R;
-  last_p0_ = slots_[0].p;
 }
 
 FailureReason Estimator::detectFailure() const {

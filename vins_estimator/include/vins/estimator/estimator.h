@@ -205,8 +205,6 @@ class Estimator {
   // Failure detection memory.
   Eigen::Vector3d last_p_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d last_R_ = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d last_p0_ = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d last_R0_ = Eigen::Matrix3d::Identity();
   FailureReason last_failure_ = FailureReason::kNone;
   int failure_count_ = 0;
   std::optional<int64_t> first_initialized_ns_;
