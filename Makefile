@@ -1,6 +1,7 @@
 # vins: the two commands of the README, plus the pieces they are made of.
 #   make test    install what is missing, build with ROS (colcon) and without (plain CMake), run every test
 #   make build   install what is missing, colcon build into install/
+#   make demo    build, generate the default sequence, run the nodes on its bag, evaluate
 # Debian's tools come first on PATH: a pyenv python3 breaks catkin (no catkin_pkg).
 SHELL := /bin/bash
 export PATH := /usr/bin:/bin:/usr/sbin:/sbin:$(PATH)
@@ -11,12 +12,12 @@ BUILD_TYPE ?= Release
 CORE_DIR   := $(ROOT)/build/core
 COLCON_ARGS := --event-handlers console_direct+ --cmake-args -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DVINS_WERROR=ON
 
-.PHONY: all deps deps-core build build-core test test-core test-ros clean help
+.PHONY: all deps deps-core build build-core test test-core test-ros demo clean help
 
 all: build
 
 help:
-	@sed -n '2,4p' Makefile
+	@sed -n '2,5p' Makefile
 
 deps:
 	@bash scripts/install_deps.sh
@@ -48,6 +49,10 @@ test: deps
 	bash scripts/run_ctest.sh core $(CORE_DIR) || status=1; \
 	( source install/setup.bash && bash scripts/run_ctest.sh ros $(ROOT)/build/vins ) || status=1; \
 	bash scripts/run_ctest.sh --total; exit $$status
+
+# The ROS way on the default generated sequence: roslaunch + rosbag play, then ATE and plots.
+demo: build
+	bash scripts/demo.sh
 
 clean:
 	rm -rf build/core build/vins install log
