@@ -15,6 +15,7 @@
 #include "vins/runner/offline_runner.h"
 #include "vins/sim/io.h"
 #include "vins/sim/sequence.h"
+#include "vins_test/trajectory_error.h"
 
 namespace vins::runner {
 namespace {
@@ -26,29 +27,6 @@ std::string readAll(const fs::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-/// RMSE of positions after the best yaw + translation alignment.
-double ateRmsePosYaw(const std::vector<Eigen::Vector3d>& est, const std::vector<Eigen::Vector3d>& gt) {
-  const std::size_t n = est.size();
-  Eigen::Vector3d me = Eigen::Vector3d::Zero(), mg = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < n; ++i) {
-    me += est[i];
-    mg += gt[i];
-  }
-  me /= static_cast<double>(n);
-  mg /= static_cast<double>(n);
-  double a = 0.0, b = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d e = est[i] - me, g = gt[i] - mg;
-    a += g.x() * e.x() + g.y() * e.y();
-    b += g.y() * e.x() - g.x() * e.y();
-  }
-  const Eigen::Matrix3d R =
-      Eigen::AngleAxisd(std::atan2(b, a), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  double sum = 0.0;
-  for (std::size_t i = 0; i < n; ++i) sum += (R * (est[i] - me) + mg - gt[i]).squaredNorm();
-  return std::sqrt(sum / static_cast<double>(n));
 }
 
 class OfflineRunnerTest : public ::testing::Test {
@@ -118,7 +96,7 @@ TEST_F(OfflineRunnerTest, InitializesTracksAndWritesTheOriginalsFiles) {
     truth.push_back(it->second.p_w_b);
   }
   EXPECT_EQ(rows, s.tracked_frames);
-  const double ate = ateRmsePosYaw(est, truth);
+  const double ate = vins_test::ateRmsePosYaw(est, truth);
   std::cout << "offline runner on 6 s of `short`: initialized at " << *s.initialized_at_s
             << " s, ATE (pos+yaw) " << ate << " m over " << rows << " frames, cpu "
             << s.cpu_s << " s\n";

@@ -17,4 +17,4 @@ vins_add_gtest(vins_estimator_initialization_test
     test_initialization_sfm.cpp test_initialization_extrinsic.cpp
   LIBS vins_estimator vins_sim)
 vins_add_gtest(vins_estimator_sim_test SOURCES test_estimator_sim.cpp
-  LIBS vins_estimator vins_sim vins_sim_sequence)
+  LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)
