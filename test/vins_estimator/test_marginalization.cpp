@@ -278,6 +278,91 @@ TEST(Marginalization, SingularDroppedBlockIsHandledByThePseudoInverse) {
   EXPECT_EQ(info2.marginalize().r.size(), 0);
 }
 
+TEST(Marginalization, ScalarDroppedBlocksMatchTheDenseSchurComplement) {
+  // Dropped: a 3-D state d, scalars s0, s1 that share a residual (coupled: not on the diagonal
+  // path), and scalars s2..s5 each tied only to d and the kept blocks (diagonal path, like the
+  // inverse depths of the oldest frame). The prior must equal the dense Schur complement
+  // H* = H_rr - H_rm H_mm^-1 H_mr, b* = b_r - H_rm H_mm^-1 b_m of the stacked linear system.
+  std::mt19937 rng(31);
+  Eigen::VectorXd d = randomVector(rng, 3), k0 = randomVector(rng, 4), k1 = randomVector(rng, 2);
+  std::vector<Eigen::VectorXd> s;
+  for (int j = 0; j < 6; ++j) s.push_back(randomVector(rng, 1));
+  struct Item {
+    std::shared_ptr<LinearFactor> cost;
+    std::vector<double*> blocks;
+    std::vector<int> drop;
+  };
+  std::vector<Item> items;
+  const auto add = [&](std::vector<double*> blocks, std::vector<int> sizes, std::vector<int> drop) {
+    std::vector<Eigen::MatrixXd> A;
+    for (const int n : sizes) A.push_back(randomMatrix(rng, 2, n));
+    items.push_back({std::make_shared<LinearFactor>(A, randomVector(rng, 2)), blocks, drop});
+  };
+  add({d.data(), k0.data()}, {3, 4}, {0});
+  add({d.data(), k1.data()}, {3, 2}, {0});
+  add({s[0].data(), s[1].data(), k0.data()}, {1, 1, 4}, {0, 1});
+  add({s[0].data(), d.data()}, {1, 3}, {0, 1});
+  for (int j = 2; j < 6; ++j) {
+    add({d.data(), k0.data(), s[static_cast<std::size_t>(j)].data()}, {3, 4, 1}, {0, 2});
+    add({d.data(), k1.data(), s[static_cast<std::size_t>(j)].data()}, {3, 2, 1}, {0, 2});
+  }
+  MarginalizationInfo info;
+  for (const Item& it : items) info.addResidualBlock(it.cost, nullptr, it.blocks, it.drop);
+  info.preMarginalize();
+  const MarginalizationPrior prior = info.marginalize();
+
+  // Dense reference: columns [d, s0..s5 | k0, k1].
+  std::vector<double*> cols = {d.data()};
+  std::vector<int> widths = {3};
+  for (Eigen::VectorXd& v : s) {
+    cols.push_back(v.data());
+    widths.push_back(1);
+  }
+  cols.push_back(k0.data());
+  widths.push_back(4);
+  cols.push_back(k1.data());
+  widths.push_back(2);
+  std::vector<int> offset(cols.size(), 0);
+  for (std::size_t c = 1; c < cols.size(); ++c) offset[c] = offset[c - 1] + widths[c - 1];
+  const int total = offset.back() + widths.back(), m = 9, n = total - m;
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(total, total);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(total);
+  for (const Item& it : items) {
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(2, total);
+    Eigen::VectorXd r(2);
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac;
+    std::vector<double*> ptrs;
+    for (std::size_t k = 0; k < it.blocks.size(); ++k) {
+      jac.emplace_back(2, it.cost->parameter_block_sizes()[k]);
+    }
+    for (auto& j : jac) ptrs.push_back(j.data());
+    ASSERT_TRUE(it.cost->Evaluate(it.blocks.data(), r.data(), ptrs.data()));
+    for (std::size_t k = 0; k < it.blocks.size(); ++k) {
+      const std::size_t c = static_cast<std::size_t>(
+          std::find(cols.begin(), cols.end(), it.blocks[k]) - cols.begin());
+      J.block(0, offset[c], 2, widths[c]) = jac[k];
+    }
+    H += J.transpose() * J;
+    b -= J.transpose() * r;
+  }
+  const Eigen::MatrixXd H_mm_inv = H.topLeftCorner(m, m).inverse();
+  const Eigen::MatrixXd H_star =
+      H.bottomRightCorner(n, n) - H.bottomLeftCorner(n, m) * H_mm_inv * H.topRightCorner(m, n);
+  const Eigen::VectorXd b_star = b.tail(n) - H.bottomLeftCorner(n, m) * H_mm_inv * b.head(m);
+
+  ASSERT_EQ(prior.J.cols(), n);
+  ASSERT_EQ(prior.parameter_blocks.size(), 2u);
+  // The prior's order is k0, k1 (first appearance), as the reference's.
+  const Eigen::MatrixXd JtJ = prior.J.transpose() * prior.J;
+  const Eigen::VectorXd Jtr = prior.J.transpose() * prior.r;
+  const double scale = H_star.cwiseAbs().maxCoeff();
+  EXPECT_LT((JtJ - H_star).cwiseAbs().maxCoeff() / scale, 1e-12);
+  EXPECT_LT((Jtr + b_star).cwiseAbs().maxCoeff() / std::max(1.0, b_star.cwiseAbs().maxCoeff()),
+            1e-12);
+  std::printf("[ scalar dropped blocks ] |J^T J - H*| %.3g, |J^T r + b*| %.3g (H* max %.3g)\n",
+              (JtJ - H_star).cwiseAbs().maxCoeff(), (Jtr + b_star).cwiseAbs().maxCoeff(), scale);
+}
+
 TEST(Marginalization, RobustLossIsAppliedLikeCeresCorrector) {
   // Nothing dropped: the prior's J*^T J* and J*^T r* are the robustified Gauss-Newton Hessian and
   // gradient: rho' J^T J + 2 rho'' J^T r r^T J (the second-order term only when rho'' > 0, as

@@ -14,10 +14,13 @@
 ///
 ///         H* = H_rr - H_rm H_mm^+ H_mr,     b* = b_r - H_rm H_mm^+ b_m,
 ///
-///     with H_mm^+ from an eigen-decomposition whose eigenvalues <= drop_eigenvalue_threshold are
-///     treated as zero (a gauge freedom or an unobserved feature makes H_mm singular), and
-///     factorizes H* = V S V^T = J*^T J* with J* = S^(1/2) V^T and r* = -(J*^T)^+ b* =
-///     -S^(-1/2) V^T b*, keeping only the eigenvalues > prior_eigenvalue_threshold (the prior has
+///     with H_mm^+ the pseudo-inverse of H_mm: dropped scalar blocks that share no residual with
+///     another one (inverse depths) form a diagonal part of H_mm and are eliminated first (1/h,
+///     or 0 at or below drop_eigenvalue_threshold); the rest of H_mm (pose and speed-bias) by an
+///     eigen-decomposition whose eigenvalues <= drop_eigenvalue_threshold are treated as zero (a
+///     gauge freedom or an unobserved feature makes H_mm singular). Then H* is factorized as
+///     H* = P^T L D L^T P (LDLT with pivoting) = J*^T J* with J* = D^(1/2) L^T P and
+///     r* = -D^(-1/2) L^-1 P b*, keeping only the pivots > prior_eigenvalue_threshold (the prior has
 ///     rank(H*) rows). Then |r* + J* dx_r|^2 = dx_r^T H* dx_r - 2 b*^T dx_r + const: the
 ///     Gauss-Newton model of the dropped terms minimized over dx_m (eq. 64).
 ///
