@@ -6,11 +6,14 @@ add_library(vins_pose_graph
   src/vocabulary.cpp
   src/keyframe_database.cpp
   src/loop_detector.cpp
+  src/pose_graph.cpp
+  src/map_io.cpp
+  src/loop_closure.cpp
 )
 target_include_directories(vins_pose_graph PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vins_pose_graph PUBLIC
-  vins_camera_models Eigen3::Eigen opencv_core opencv_imgproc opencv_features2d opencv_calib3d)
+  vins_camera_models Eigen3::Eigen Ceres::ceres opencv_core opencv_imgproc opencv_features2d opencv_calib3d)
 install(TARGETS vins_pose_graph
   ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
   LIBRARY DESTINATION ${VINS_LIB_DESTINATION})
@@ -33,3 +36,17 @@ target_link_libraries(vins_pose_graph_bench PRIVATE vins_pose_graph opencv_imgco
 target_compile_definitions(vins_pose_graph_bench PRIVATE
   VINS_SHARED_DATA_DIR="${VINS_SHARED_DATA_DIR}"
   VINS_POSE_GRAPH_VOCABULARY="${VINS_POSE_GRAPH_VOCABULARY}")
+
+# The node: rosrun vins pose_graph _config_file:=<config> (see ros/pose_graph_node.cpp).
+if(VINS_ROS_ENABLED)
+  add_executable(pose_graph_node
+    ros/pose_graph_node.cpp
+    ros/conversions.cpp
+  )
+  set_target_properties(pose_graph_node PROPERTIES OUTPUT_NAME pose_graph)
+  target_include_directories(pose_graph_node PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(pose_graph_node PRIVATE vins_pose_graph opencv_imgproc ${catkin_LIBRARIES})
+  target_compile_definitions(pose_graph_node PRIVATE
+    VINS_INSTALLED_VOCABULARY="${CMAKE_INSTALL_PREFIX}/${VINS_SHARE_DESTINATION}/vocabulary/brief_k10L5.bin")
+  install(TARGETS pose_graph_node RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
+endif()

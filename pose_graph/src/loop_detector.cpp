@@ -337,13 +337,21 @@ std::optional<LoopMatch> LoopDetector::addKeyframe(LoopKeyframe keyframe, Report
     report->candidate = candidate;
     report->verification = verification;
   }
+  insertKeyframe(std::move(keyframe));
+  return result;
+}
+
+void LoopDetector::insertKeyframe(LoopKeyframe keyframe) {
+  if (!keyframes_.empty() && keyframe.index <= keyframes_.rbegin()->first) {
+    throw std::invalid_argument("LoopDetector::insertKeyframe: index " +
+                                std::to_string(keyframe.index) + " not above the last one");
+  }
   // The database keeps the bag of words and the direct index; the stored keyframe drops its copy.
   database_.add(keyframe.index, std::move(keyframe.bow), std::move(keyframe.direct));
   keyframe.bow = BowVector();
   keyframe.direct = FeatureVector();
   const int index = keyframe.index;
   keyframes_.emplace(index, std::move(keyframe));
-  return result;
 }
 
 }  // namespace vins::pose_graph

@@ -15,6 +15,24 @@ target_compile_definitions(vins_pose_graph_test PRIVATE
   VINS_POSE_GRAPH_VOCABULARY="${VINS_POSE_GRAPH_VOCABULARY}"
   VINS_EUROC_CONFIG="${PROJECT_SOURCE_DIR}/config/euroc/euroc_config.yaml")
 
+# The 4-DOF pose graph (generated drifting trajectories) and map save/load/merge.
+vins_add_gtest(vins_pose_graph_4dof_test
+  SOURCES
+    test_pose_graph.cpp
+    test_map_io.cpp
+  LIBS vins_pose_graph vins_test_common Ceres::ceres)
+target_include_directories(vins_pose_graph_4dof_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The LoopClosure pipeline on rendered keyframes with injected drift (shipped vocabulary).
+vins_add_gtest(vins_loop_closure_test
+  SOURCES
+    test_loop_closure.cpp
+  LIBS vins_pose_graph vins_render vins_test_common opencv_imgproc)
+target_include_directories(vins_loop_closure_test PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/render)
+target_compile_definitions(vins_loop_closure_test PRIVATE
+  VINS_POSE_GRAPH_VOCABULARY="${VINS_POSE_GRAPH_VOCABULARY}")
+
 # vins_pg_render_views --out DIR: rendered training images for vins_train_vocabulary.
 add_executable(vins_pg_render_views tools/render_training_views.cpp)
 target_link_libraries(vins_pg_render_views PRIVATE vins_render vins_pose_graph opencv_imgcodecs

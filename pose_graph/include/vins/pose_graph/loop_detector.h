@@ -152,6 +152,9 @@ class LoopVerifier {
   LoopVerification verify(const LoopKeyframe& query, const LoopKeyframe& old) const;
 
   const LoopVerificationParams& params() const { return params_; }
+  /// @brief Replaces the camera pose in the body frame (e.g. an estimated extrinsic).
+  void setBodyCamera(const Eigen::Isometry3d& T_b_c) { T_b_c_ = T_b_c; }
+  const Eigen::Isometry3d& bodyCamera() const { return T_b_c_; }
 
  private:
   struct Matched {
@@ -199,6 +202,9 @@ class LoopDetector {
                                        Report* report = nullptr);
   /// @brief Same for a keyframe already described (its bow/direct filled).
   std::optional<LoopMatch> addKeyframe(LoopKeyframe keyframe, Report* report = nullptr);
+  /// @brief Adds a described keyframe (bow/direct filled) without querying the database first,
+  /// e.g. the keyframes of a loaded map. Same index rule as addKeyframe().
+  void insertKeyframe(LoopKeyframe keyframe);
 
   const KeyframeDatabase& database() const { return database_; }
   /// @brief The stored keyframe @p index (throws std::out_of_range when absent). Its bow and
@@ -206,6 +212,9 @@ class LoopDetector {
   const LoopKeyframe& keyframe(int index) const { return keyframes_.at(index); }
   size_t numKeyframes() const { return keyframes_.size(); }
   const LoopDetectorParams& params() const { return params_; }
+  /// @brief Replaces the camera pose in the body frame used by the verification.
+  void setBodyCamera(const Eigen::Isometry3d& T_b_c) { verifier_.setBodyCamera(T_b_c); }
+  const Eigen::Isometry3d& bodyCamera() const { return verifier_.bodyCamera(); }
 
  private:
   std::shared_ptr<const Vocabulary> vocabulary_;

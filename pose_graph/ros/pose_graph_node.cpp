@@ -1,0 +1,586 @@
+// rosrun vins pose_graph _config_file:=<vins config> [_vins_folder:=<share/vins/>]
+//     [_vocabulary_file:=FILE] [_visualization_shift_x:=0] [_visualization_shift_y:=0]
+//     [_skip_cnt:=N] [_skip_dis:=M] [_save_on_shutdown:=false]
+//
+// Thin ROS node around vins::pose_graph::LoopClosure (loop detection, 4-DOF pose graph, map I/O).
+//
+// In: `image_topic` (sensor_msgs/Image), /vins_estimator/keyframe_pose (nav_msgs/Odometry),
+// /vins_estimator/keyframe_point (sensor_msgs/PointCloud, layout in conversions.h),
+// /vins_estimator/odometry (nav_msgs/Odometry, corrected live for the visualization) and
+// /vins_estimator/extrinsic (nav_msgs/Odometry: p_b_c, q_b_c). A keyframe is the keyframe pose,
+// the keyframe points and the image with the same stamp.
+// Out (under ~): pose_graph_path (nav_msgs/Path, every keyframe's corrected pose, shifted by
+// visualization_shift_x/y), camera_pose_visual (MarkerArray: the corrected current camera),
+// key_odometrys (Marker: the last 10 corrected odometry positions), match_image (sensor_msgs/Image,
+// when a loop is found and someone listens), match_points (sensor_msgs/PointCloud, when a loop is
+// found and `fast_relocalization` is 1; layout in conversions.h).
+// Files: <output_path>/vins_result_loop.csv (t_ns,p,q per keyframe, rewritten after every keyframe
+// and every optimization); the map in `pose_graph_save_path`, written by the ~save_map service
+// (std_srvs/Empty), and on shutdown only when ~save_on_shutdown is true (default false: a run does
+// not silently replace a saved map). `load_previous_pose_graph: 1` loads that map at start.
+// Service ~new_sequence (std_srvs/Empty): later keyframes start a new sequence (the original's
+// 'n' key); an image stamp going backwards or jumping over 1 s does the same.
+//
+// Parameters: skip_cnt / skip_dis as private parameters override the config's; the vocabulary is
+// ~vocabulary_file, else <~vins_folder>/vocabulary/brief_k10L5.bin, else the installed one.
+//
+// Threads: ROS callbacks only convert and queue (or correct a pose under the graph lock); a
+// process thread pairs and adds keyframes (detection included); an optimization thread runs the
+// 4-DOF solve outside the graph lock (snapshot / solve / apply), at most every
+// ~optimization_period (2 s, as the original) while loops are pending. Ctrl-C: spin returns, both
+// threads are stopped and joined, the result file is written, exit 0.
+#include <cv_bridge/cv_bridge.h>
+#include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud.h>
+#include <std_srvs/Empty.h>
+#include <visualization_msgs/Marker.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <cstdio>
+#include <deque>
+#include <exception>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "conversions.h"
+#include "vins/camera_models/camera.h"
+#include "vins/common/config_reader.h"
+#include "vins/pose_graph/loop_closure.h"
+#include "vins/pose_graph/map_io.h"
+#include "vins/pose_graph/pose_graph_params.h"
+
+#ifndef VINS_INSTALLED_VOCABULARY
+#define VINS_INSTALLED_VOCABULARY ""
+#endif
+
+namespace {
+
+namespace conv = vins::pose_graph::ros_conversions;
+namespace pg = vins::pose_graph;
+
+constexpr size_t kMaxImages = 200;     // about 10 s at 20 Hz
+constexpr size_t kMaxKeyframes = 100;  // poses or point clouds waiting for their partners
+constexpr int64_t kSequenceGapNs = 1'000'000'000LL;
+constexpr size_t kRecentOdometry = 10;
+
+struct NodeOptions {
+  double shift_x = 0.0, shift_y = 0.0;
+  bool save_on_shutdown = false;
+  double optimization_period_s = 2.0;
+};
+
+/// Plain-stdout counter line (rosconsole no longer prints after ros::shutdown()).
+long long ll(int64_t v) { return static_cast<long long>(v); }
+
+class PoseGraphNode {
+ public:
+  PoseGraphNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, const pg::PoseGraphParams& params,
+                std::unique_ptr<pg::LoopClosure> lc, const Eigen::Isometry3d& T_b_c,
+                const NodeOptions& options)
+      : params_(params), options_(options), lc_(std::move(lc)), T_b_c_(T_b_c) {
+    std::error_code ec;
+    std::filesystem::create_directories(params_.output_path, ec);
+    if (params_.load_previous_pose_graph) loadMap();
+    writeResult();
+
+    path_pub_ = pnh.advertise<nav_msgs::Path>("pose_graph_path", 100, true);
+    camera_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("camera_pose_visual", 100);
+    key_odom_pub_ = pnh.advertise<visualization_msgs::Marker>("key_odometrys", 100);
+    match_image_pub_ = pnh.advertise<sensor_msgs::Image>("match_image", 10);
+    match_points_pub_ = pnh.advertise<sensor_msgs::PointCloud>("match_points", 100);
+    save_srv_ = pnh.advertiseService("save_map", &PoseGraphNode::onSave, this);
+    new_seq_srv_ = pnh.advertiseService("new_sequence", &PoseGraphNode::onNewSequence, this);
+    image_sub_ = nh.subscribe(params_.image_topic, 200, &PoseGraphNode::onImage, this);
+    pose_sub_ = nh.subscribe("/vins_estimator/keyframe_pose", 1000, &PoseGraphNode::onPose, this);
+    point_sub_ =
+        nh.subscribe("/vins_estimator/keyframe_point", 1000, &PoseGraphNode::onPoints, this);
+    odom_sub_ = nh.subscribe("/vins_estimator/odometry", 1000, &PoseGraphNode::onOdometry, this);
+    extrinsic_sub_ =
+        nh.subscribe("/vins_estimator/extrinsic", 100, &PoseGraphNode::onExtrinsic, this);
+    {
+      std::lock_guard<std::mutex> lock(graph_mutex_);
+      const std::vector<pg::CorrectedPose> poses = lc_->correctedPoses();
+      path_pub_.publish(conv::toPath(poses, options_.shift_x, options_.shift_y, ros::Time::now()));
+    }
+    // Last: nothing after them may throw, or a joinable thread would terminate the process.
+    process_thread_ = std::thread([this] { processLoop(); });
+    optimize_thread_ = std::thread([this] { optimizeLoop(); });
+    ROS_INFO("pose_graph: images on %s, keyframes from /vins_estimator, writing %s",
+             params_.image_topic.c_str(), params_.resultLoopPath().c_str());
+  }
+
+  ~PoseGraphNode() { shutdown(); }
+  PoseGraphNode(const PoseGraphNode&) = delete;
+  PoseGraphNode& operator=(const PoseGraphNode&) = delete;
+
+  /// @brief Stops the subscriptions and both threads (joined), writes the result file (and the map
+  /// when save_on_shutdown), prints a summary. Idempotent.
+  void shutdown() {
+    if (stopped_) return;
+    stopped_ = true;
+    image_sub_.shutdown();
+    pose_sub_.shutdown();
+    point_sub_.shutdown();
+    odom_sub_.shutdown();
+    extrinsic_sub_.shutdown();
+    {
+      std::lock_guard<std::mutex> lock(inbox_mutex_);
+      stop_ = true;
+    }
+    inbox_cv_.notify_all();
+    {
+      std::lock_guard<std::mutex> lock(graph_mutex_);
+      stop_opt_ = true;
+    }
+    graph_cv_.notify_all();
+    if (process_thread_.joinable()) process_thread_.join();
+    if (optimize_thread_.joinable()) optimize_thread_.join();
+    writeResult();
+    if (options_.save_on_shutdown) saveMap();
+    const pg::LoopClosure::Stats& s = lc_->stats();
+    std::printf(
+        "pose_graph summary: keyframes_received=%lld keyframes_added=%lld keyframes_skipped=%lld "
+        "keyframes_rejected=%lld keyframes_unpaired=%lld loaded=%lld loops=%lld "
+        "optimizations=%lld sequences=%d\n",
+        ll(s.received), ll(s.added), ll(s.skipped), ll(s.rejected), ll(unpaired_), ll(s.loaded),
+        ll(s.loops), ll(optimizations_), lc_->currentSequence());
+    std::fflush(stdout);
+  }
+
+ private:
+  // ---- callbacks (ros::spin thread) ----
+
+  void onImage(const sensor_msgs::ImageConstPtr& msg) {
+    const int64_t t = conv::stampNs(msg->header);
+    {
+      std::lock_guard<std::mutex> lock(inbox_mutex_);
+      if (last_image_ns_ != INT64_MIN &&
+          (t < last_image_ns_ || t - last_image_ns_ > kSequenceGapNs)) {
+        ROS_WARN("pose_graph: image stamp %s: a new sequence starts",
+                 t < last_image_ns_ ? "went backwards" : "jumped over 1 s");
+        ++image_epoch_;
+        if (t < last_image_ns_) images_.clear();
+      }
+      last_image_ns_ = t;
+      images_.push_back({t, image_epoch_, msg});
+      if (images_.size() > kMaxImages) images_.pop_front();
+    }
+    inbox_cv_.notify_one();
+  }
+
+  void onPose(const nav_msgs::OdometryConstPtr& msg) {
+    {
+      std::lock_guard<std::mutex> lock(inbox_mutex_);
+      poses_.push_back(msg);
+      if (poses_.size() > kMaxKeyframes) {
+        poses_.pop_front();
+        ++unpaired_;
+      }
+    }
+    inbox_cv_.notify_one();
+  }
+
+  void onPoints(const sensor_msgs::PointCloudConstPtr& msg) {
+    {
+      std::lock_guard<std::mutex> lock(inbox_mutex_);
+      points_.push_back(msg);
+      if (points_.size() > kMaxKeyframes) points_.pop_front();
+    }
+    inbox_cv_.notify_one();
+  }
+
+  void onOdometry(const nav_msgs::OdometryConstPtr& msg) {
+    const std::optional<Eigen::Isometry3d> T = conv::fromOdometry(*msg);
+    if (!T) return;
+    Eigen::Isometry3d T_w_b, T_b_c;
+    {
+      std::lock_guard<std::mutex> lock(graph_mutex_);
+      T_w_b = lc_->correct(*T);
+      T_b_c = T_b_c_;
+    }
+    T_w_b.translation() += Eigen::Vector3d(options_.shift_x, options_.shift_y, 0.0);
+    recent_odometry_.push_back(T_w_b.translation());
+    if (recent_odometry_.size() > kRecentOdometry) recent_odometry_.pop_front();
+    const ros::Time stamp = msg->header.stamp;
+    camera_pub_.publish(conv::toCameraMarkers(T_w_b * T_b_c, params_.visualize_camera_size, stamp));
+    key_odom_pub_.publish(conv::toPositionsMarker(
+        std::vector<Eigen::Vector3d>(recent_odometry_.begin(), recent_odometry_.end()), stamp));
+  }
+
+  void onExtrinsic(const nav_msgs::OdometryConstPtr& msg) {
+    const std::optional<Eigen::Isometry3d> T = conv::fromOdometry(*msg);
+    if (!T) return;
+    std::lock_guard<std::mutex> lock(graph_mutex_);
+    T_b_c_ = *T;
+    lc_->setBodyCamera(*T);
+  }
+
+  bool onSave(std_srvs::Empty::Request&, std_srvs::Empty::Response&) { return saveMap(); }
+
+  bool onNewSequence(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    std::lock_guard<std::mutex> lock(inbox_mutex_);
+    ++image_epoch_;
+    ROS_INFO("pose_graph: a new sequence starts (service)");
+    return true;
+  }
+
+  // ---- process thread ----
+
+  struct StampedImage {
+    int64_t t_ns;
+    int epoch;
+    sensor_msgs::ImageConstPtr msg;
+  };
+  struct Triple {
+    nav_msgs::OdometryConstPtr pose;
+    sensor_msgs::PointCloudConstPtr points;
+    StampedImage image;
+  };
+
+  /// Pairs the oldest keyframe pose with the points and the image of its stamp (under the inbox
+  /// lock). Returns true with @p out filled; false to wait for more messages.
+  bool pairOne(Triple* out) {
+    while (!poses_.empty()) {
+      const int64_t t = conv::stampNs(poses_.front()->header);
+      while (!images_.empty() && images_.front().t_ns < t) images_.pop_front();
+      while (!points_.empty() && conv::stampNs(points_.front()->header) < t) points_.pop_front();
+      if (images_.empty() || points_.empty()) return false;  // their turn has not come yet
+      const bool image_ok = images_.front().t_ns == t;
+      const bool points_ok = conv::stampNs(points_.front()->header) == t;
+      if (image_ok && points_ok) {
+        out->pose = poses_.front();
+        out->points = points_.front();
+        out->image = images_.front();
+        poses_.pop_front();
+        points_.pop_front();
+        return true;
+      }
+      // Its image or its points were dropped (or never came): this keyframe cannot be made.
+      poses_.pop_front();
+      ++unpaired_;
+      ROS_WARN_THROTTLE(
+          5.0, "pose_graph: keyframe %.9f dropped: no %s with its stamp (%lld so far)",
+          1e-9 * static_cast<double>(t), image_ok ? "keyframe_point" : "image", ll(unpaired_));
+    }
+    return false;
+  }
+
+  void processLoop() {
+    while (true) {
+      Triple tr;
+      int epoch = 0;
+      {
+        std::unique_lock<std::mutex> lock(inbox_mutex_);
+        inbox_cv_.wait(lock, [&] { return stop_ || pairOne(&tr); });
+        if (stop_) return;
+        epoch = tr.image.epoch;
+      }
+      try {
+        processKeyframe(tr, epoch);
+      } catch (const std::exception& e) {
+        ROS_ERROR("pose_graph: keyframe %.9f failed: %s", 1e-9 * static_cast<double>(tr.image.t_ns),
+                  e.what());
+      }
+    }
+  }
+
+  void processKeyframe(const Triple& tr, int epoch) {
+    const std::optional<Eigen::Isometry3d> T = conv::fromOdometry(*tr.pose);
+    std::string error;
+    const std::optional<std::vector<pg::KeyframePoint>> points =
+        conv::fromKeyframePoints(*tr.points, &error);
+    const cv::Mat mono = conv::toMono8(tr.image.msg, &error);
+    if (!T || !points || mono.empty()) {
+      ++unpaired_;
+      ROS_WARN_THROTTLE(5.0, "pose_graph: keyframe dropped: %s",
+                        !T ? "pose not finite or not a unit quaternion" : error.c_str());
+      return;
+    }
+    pg::KeyframeInput in;
+    in.t_ns = tr.image.t_ns;
+    in.T_w_b = *T;
+    in.image = mono;
+    in.points = *points;
+
+    pg::LoopClosure::AddResult r;
+    std::vector<pg::CorrectedPose> poses;
+    {
+      std::lock_guard<std::mutex> lock(graph_mutex_);
+      if (epoch != sequence_epoch_) {
+        if (lc_->graph().size() != 0) lc_->newSequence();
+        sequence_epoch_ = epoch;
+      }
+      r = lc_->addKeyframe(in);
+      if (r.status == pg::LoopClosure::Status::kAdded) {
+        writeResultLocked();
+        poses = lc_->correctedPoses();
+      }
+    }
+    if (r.status == pg::LoopClosure::Status::kRejected) {
+      ROS_WARN_THROTTLE(5.0, "pose_graph: keyframe %.9f rejected: %s",
+                        1e-9 * static_cast<double>(in.t_ns), r.reason.c_str());
+    }
+    if (r.status != pg::LoopClosure::Status::kAdded) return;
+    if (params_.save_image) {
+      cv::Mat half;
+      cv::resize(mono, half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+      stored_images_[r.index] = half;
+    }
+    if (r.loop) {
+      ROS_INFO("pose_graph: loop %d -> %d (%d inliers)", r.loop->match.query_index,
+               r.loop->match.old_index, r.loop->match.inliers);
+      if (params_.fast_relocalization) match_points_pub_.publish(conv::toMatchPoints(*r.loop));
+      if (match_image_pub_.getNumSubscribers() > 0) publishMatchImage(*r.loop, mono, tr.image.msg);
+      graph_cv_.notify_all();
+    }
+    path_pub_.publish(
+        conv::toPath(poses, options_.shift_x, options_.shift_y, conv::toRosTime(in.t_ns)));
+  }
+
+  /// Query and old image side by side (half size), matched points joined by lines.
+  void publishMatchImage(const pg::RelocalizationMatch& m, const cv::Mat& query,
+                         const sensor_msgs::ImageConstPtr& msg) {
+    cv::Mat q_half;
+    cv::resize(query, q_half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+    cv::Mat old_half(q_half.size(), CV_8UC1, cv::Scalar(0));
+    const auto it = stored_images_.find(m.match.old_index);
+    if (it != stored_images_.end() && it->second.size() == q_half.size()) old_half = it->second;
+    cv::Mat both;
+    cv::hconcat(q_half, old_half, both);
+    cv::Mat color;
+    cv::cvtColor(both, color, cv::COLOR_GRAY2BGR);
+    const double dx = q_half.cols;
+    for (size_t i = 0; i < m.match.query_px.size() && i < m.match.old_px.size(); ++i) {
+      const cv::Point2d a(0.5 * m.match.query_px[i].x(), 0.5 * m.match.query_px[i].y());
+      const cv::Point2d b(0.5 * m.match.old_px[i].x() + dx, 0.5 * m.match.old_px[i].y());
+      cv::circle(color, a, 2, cv::Scalar(0, 255, 0), -1);
+      cv::circle(color, b, 2, cv::Scalar(0, 255, 0), -1);
+      cv::line(color, a, b, cv::Scalar(0, 200, 255), 1);
+    }
+    cv::putText(color,
+                std::to_string(m.match.query_index) + " -> " + std::to_string(m.match.old_index),
+                cv::Point(5, 15), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255));
+    std_msgs::Header header = msg->header;
+    match_image_pub_.publish(cv_bridge::CvImage(header, "bgr8", color).toImageMsg());
+  }
+
+  // ---- optimization thread ----
+
+  void optimizeLoop() {
+    using Clock = std::chrono::steady_clock;
+    const auto period = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(options_.optimization_period_s));
+    Clock::time_point last = Clock::now() - period;
+    while (true) {
+      pg::PoseGraphProblem problem;
+      {
+        std::unique_lock<std::mutex> lock(graph_mutex_);
+        graph_cv_.wait(lock, [&] { return stop_opt_ || lc_->needsOptimization(); });
+        if (stop_opt_) return;
+        graph_cv_.wait_until(lock, last + period, [&] { return stop_opt_; });
+        if (stop_opt_) return;
+        problem = lc_->snapshot();
+      }
+      last = Clock::now();
+      const pg::PoseGraphSolution solution = pg::PoseGraph::solve(problem);
+      std::vector<pg::CorrectedPose> poses;
+      {
+        std::lock_guard<std::mutex> lock(graph_mutex_);
+        lc_->apply(solution);
+        ++optimizations_;
+        writeResultLocked();
+        poses = lc_->correctedPoses();
+      }
+      std::ostringstream os;
+      solution.print(os);
+      ROS_INFO("%s", os.str().c_str());
+      if (!poses.empty()) {
+        path_pub_.publish(conv::toPath(poses, options_.shift_x, options_.shift_y,
+                                       conv::toRosTime(poses.back().t_ns)));
+      }
+    }
+  }
+
+  // ---- files ----
+
+  void writeResultLocked() {
+    try {
+      lc_->writeResultCsv(params_.resultLoopPath());
+    } catch (const std::exception& e) {
+      ROS_ERROR_THROTTLE(10.0, "pose_graph: %s", e.what());
+    }
+  }
+  void writeResult() {
+    std::lock_guard<std::mutex> lock(graph_mutex_);
+    writeResultLocked();
+  }
+
+  void loadMap() {
+    const std::string& dir = params_.pose_graph_save_path;
+    if (!pg::mapExists(dir)) {
+      ROS_WARN(
+          "pose_graph: load_previous_pose_graph is 1 but there is no map in %s: starting "
+          "a new one",
+          dir.c_str());
+      return;
+    }
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      std::lock_guard<std::mutex> lock(graph_mutex_);
+      const size_t n = lc_->load(dir);
+      lc_->optimize();  // once, as the original (the loaded keyframes are fixed)
+      ROS_INFO("pose_graph: loaded %zu keyframes from %s in %.2f s", n, dir.c_str(),
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    } catch (const std::exception& e) {
+      ROS_ERROR("pose_graph: cannot load the map: %s; starting a new one", e.what());
+    }
+  }
+
+  bool saveMap() {
+    std::vector<pg::MapKeyframe> map;
+    {
+      std::lock_guard<std::mutex> lock(graph_mutex_);
+      map = lc_->mapKeyframes();
+    }
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      pg::saveMap(params_.pose_graph_save_path, map);
+      std::printf("pose_graph: saved %zu keyframes to %s in %.2f s\n", map.size(),
+                  params_.pose_graph_save_path.c_str(),
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      std::fflush(stdout);
+      return true;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "pose_graph: cannot save the map: %s\n", e.what());
+      return false;
+    }
+  }
+
+  const pg::PoseGraphParams params_;
+  const NodeOptions options_;
+
+  // Under graph_mutex_ (the LoopClosure, the extrinsic, the optimization flag).
+  std::mutex graph_mutex_;
+  std::condition_variable graph_cv_;
+  std::unique_ptr<pg::LoopClosure> lc_;
+  Eigen::Isometry3d T_b_c_;
+  bool stop_opt_ = false;
+  int sequence_epoch_ = 0;
+
+  // Under inbox_mutex_.
+  std::mutex inbox_mutex_;
+  std::condition_variable inbox_cv_;
+  std::deque<StampedImage> images_;
+  std::deque<nav_msgs::OdometryConstPtr> poses_;
+  std::deque<sensor_msgs::PointCloudConstPtr> points_;
+  int64_t last_image_ns_ = INT64_MIN;
+  int image_epoch_ = 0;
+  bool stop_ = false;
+
+  // Process-thread-owned.
+  std::map<int, cv::Mat> stored_images_;
+  // Callback-owned.
+  std::deque<Eigen::Vector3d> recent_odometry_;
+
+  std::atomic<int64_t> unpaired_{0}, optimizations_{0};
+  std::thread process_thread_, optimize_thread_;
+  bool stopped_ = false;
+
+  ros::Publisher path_pub_, camera_pub_, key_odom_pub_, match_image_pub_, match_points_pub_;
+  ros::Subscriber image_sub_, pose_sub_, point_sub_, odom_sub_, extrinsic_sub_;
+  ros::ServiceServer save_srv_, new_seq_srv_;
+};
+
+std::string vocabularyPath(ros::NodeHandle& pnh) {
+  std::string path;
+  if (pnh.getParam("vocabulary_file", path) && !path.empty()) return path;
+  std::string folder;
+  if (pnh.getParam("vins_folder", folder) && !folder.empty()) {
+    const std::filesystem::path p =
+        std::filesystem::path(folder) / "vocabulary" / "brief_k10L5.bin";
+    if (std::filesystem::exists(p)) return p.string();
+  }
+  return VINS_INSTALLED_VOCABULARY;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "pose_graph");
+  ros::NodeHandle nh;
+  ros::NodeHandle pnh("~");
+  std::string config_file;
+  if (!pnh.getParam("config_file", config_file) || config_file.empty()) {
+    ROS_FATAL(
+        "pose_graph: the private parameter ~config_file is not set (e.g. "
+        "_config_file:=config/euroc/euroc_config.yaml)");
+    return 1;
+  }
+  std::unique_ptr<PoseGraphNode> node;
+  try {
+    const vins::ConfigReader reader(config_file);
+    pg::PoseGraphParams params = pg::PoseGraphParams::fromConfig(reader);
+    int skip_cnt = 0;
+    double skip_dis = 0.0;
+    if (pnh.getParam("skip_cnt", skip_cnt)) params.skip_cnt = skip_cnt;
+    if (pnh.getParam("skip_dis", skip_dis)) params.skip_dis_m = skip_dis;
+    params.validate();
+    std::ostringstream os;
+    params.print(os);
+    ROS_INFO("%s", os.str().c_str());
+
+    NodeOptions options;
+    pnh.param("visualization_shift_x", options.shift_x, 0.0);
+    pnh.param("visualization_shift_y", options.shift_y, 0.0);
+    pnh.param("save_on_shutdown", options.save_on_shutdown, false);
+    pnh.param("optimization_period", options.optimization_period_s, 2.0);
+    if (!(options.optimization_period_s >= 0.0)) options.optimization_period_s = 2.0;
+
+    Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();
+    if (reader.has("extrinsicRotation") && reader.has("extrinsicTranslation")) {
+      T_b_c.linear() = reader.getMatrix("extrinsicRotation", 3, 3);
+      T_b_c.translation() = reader.getMatrix("extrinsicTranslation", 3, 1);
+    } else {
+      ROS_WARN("pose_graph: no extrinsic in %s: identity until /vins_estimator/extrinsic arrives",
+               config_file.c_str());
+    }
+    const pg::LoopClosureParams lc_params = pg::LoopClosureParams::fromPoseGraphParams(params);
+    std::shared_ptr<const pg::Vocabulary> vocabulary;
+    vins::camera_models::CameraPtr camera;
+    if (params.loop_closure) {
+      const std::string voc_path = vocabularyPath(pnh);
+      if (voc_path.empty() || !std::filesystem::exists(voc_path)) {
+        throw std::runtime_error("the vocabulary file '" + voc_path +
+                                 "' does not exist (set ~vocabulary_file or ~vins_folder)");
+      }
+      vocabulary = std::make_shared<const pg::Vocabulary>(pg::Vocabulary::load(voc_path));
+      camera = vins::camera_models::cameraFromConfig(reader);
+      ROS_INFO("pose_graph: vocabulary %s (%zu words)", voc_path.c_str(), vocabulary->numWords());
+    }
+    node = std::make_unique<PoseGraphNode>(
+        nh, pnh, params, std::make_unique<pg::LoopClosure>(vocabulary, camera, T_b_c, lc_params),
+        T_b_c, options);
+  } catch (const std::exception& e) {
+    ROS_FATAL("pose_graph: %s", e.what());
+    return 1;
+  }
+  ros::spin();
+  node->shutdown();
+  node.reset();
+  return 0;
+}

@@ -1,0 +1,211 @@
+#include "vins/pose_graph/loop_closure.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <system_error>
+
+namespace vins::pose_graph {
+
+LoopClosureParams LoopClosureParams::fromPoseGraphParams(const PoseGraphParams& p) {
+  LoopClosureParams out;
+  out.loop_closure = p.loop_closure;
+  out.skip_cnt = p.skip_cnt;
+  out.skip_dis_m = p.skip_dis_m;
+  return out;
+}
+
+void LoopClosureParams::validate() const {
+  if (skip_first < 0) throw std::invalid_argument("LoopClosureParams: skip_first < 0");
+  if (skip_cnt < 0) throw std::invalid_argument("LoopClosureParams: skip_cnt < 0");
+  if (!(skip_dis_m >= 0.0) || !std::isfinite(skip_dis_m)) {
+    throw std::invalid_argument("LoopClosureParams: skip_dis must be finite and >= 0");
+  }
+  detector.candidate.validate();
+  detector.verification.validate();
+  optimizer.validate();
+}
+
+LoopClosure::LoopClosure(std::shared_ptr<const Vocabulary> vocabulary,
+                         camera_models::CameraPtr camera, const Eigen::Isometry3d& T_b_c,
+                         const LoopClosureParams& params)
+    : params_(params), vocabulary_(std::move(vocabulary)), graph_(params.optimizer) {
+  params_.validate();
+  if (params_.loop_closure) {
+    if (!vocabulary_ || vocabulary_->empty()) {
+      throw std::invalid_argument("LoopClosure: loop closure needs a vocabulary");
+    }
+    if (!camera) throw std::invalid_argument("LoopClosure: loop closure needs a camera");
+    detector_ =
+        std::make_unique<LoopDetector>(vocabulary_, std::move(camera), T_b_c, params_.detector);
+  }
+}
+
+LoopClosure::AddResult LoopClosure::addKeyframe(const KeyframeInput& in) {
+  ++stats_.received;
+  AddResult result;
+  auto reject = [&](const std::string& why) {
+    ++stats_.rejected;
+    result.status = Status::kRejected;
+    result.reason = why;
+    return result;
+  };
+  auto skip = [&](const std::string& why) {
+    ++stats_.skipped;
+    result.status = Status::kSkipped;
+    result.reason = why;
+    return result;
+  };
+  if (!in.T_w_b.matrix().allFinite()) return reject("non-finite pose");
+  if (in.t_ns <= last_t_ns_) return reject("stamp not after the previous keyframe's");
+  if (detector_ && (in.image.empty() || in.image.type() != CV_8UC1)) {
+    return reject("image empty or not 8-bit grayscale");
+  }
+  last_t_ns_ = in.t_ns;
+  if (stats_.received - stats_.rejected <= params_.skip_first) {
+    return skip("one of the first " + std::to_string(params_.skip_first) + " keyframes");
+  }
+  if (skip_counter_ < params_.skip_cnt) {
+    ++skip_counter_;
+    return skip("skip_cnt");
+  }
+  skip_counter_ = 0;
+  const Eigen::Vector3d p = in.T_w_b.translation();
+  if (params_.skip_dis_m > 0.0 && last_used_p_ &&
+      !((p - *last_used_p_).norm() > params_.skip_dis_m)) {
+    return skip("moved less than skip_dis");
+  }
+  last_used_p_ = p;
+
+  const int index = next_index_++;
+  graph_.addKeyframe(index, in.t_ns, in.T_w_b, sequence_);
+  ++stats_.added;
+  result.status = Status::kAdded;
+  result.index = index;
+  if (!detector_) return result;
+
+  // Window features with a finite pixel and point; `used` maps back to in.points.
+  std::vector<cv::Point2f> window_px;
+  std::vector<Eigen::Vector3d> window_points_w;
+  std::vector<int> used;
+  for (size_t i = 0; i < in.points.size(); ++i) {
+    const KeyframePoint& kp = in.points[i];
+    if (!kp.px.allFinite() || !kp.p_w.allFinite()) continue;
+    window_px.emplace_back(static_cast<float>(kp.px.x()), static_cast<float>(kp.px.y()));
+    window_points_w.push_back(kp.p_w);
+    used.push_back(static_cast<int>(i));
+  }
+  LoopDetector::Report report;
+  const std::optional<LoopMatch> match = detector_->addKeyframe(
+      index, in.t_ns, in.T_w_b, in.image, window_px, window_points_w, &report);
+  if (report.candidate.keyframe_index) ++stats_.candidates;
+  if (!match) return result;
+
+  graph_.addLoop(index, match->old_index, match->T_old_query);
+  ++stats_.loops;
+  RelocalizationMatch reloc;
+  reloc.match = *match;
+  for (int id : match->query_feature_ids)
+    reloc.feature_ids.push_back(in.points[used[id]].feature_id);
+  reloc.query_t_ns = in.t_ns;
+  const PoseGraphKeyframe& old = graph_.keyframe(match->old_index);
+  reloc.old_t_ns = old.t_ns;
+  reloc.T_w_b_old = old.T_w_b;
+  last_loop_ = reloc;
+  result.loop = std::move(reloc);
+  return result;
+}
+
+void LoopClosure::setBodyCamera(const Eigen::Isometry3d& T_b_c) {
+  if (detector_ && T_b_c.matrix().allFinite()) detector_->setBodyCamera(T_b_c);
+}
+
+void LoopClosure::newSequence() {
+  ++sequence_;
+  last_used_p_.reset();
+  last_t_ns_ = INT64_MIN;
+  skip_counter_ = 0;
+}
+
+PoseGraphSolution LoopClosure::optimize() {
+  ++stats_.optimizations;
+  return graph_.optimize();
+}
+
+std::vector<CorrectedPose> LoopClosure::correctedPoses() const {
+  std::vector<CorrectedPose> out;
+  out.reserve(graph_.size());
+  for (const auto& [index, kf] : graph_.keyframes()) {
+    out.push_back(CorrectedPose{index, kf.t_ns, kf.sequence, kf.T_w_b});
+  }
+  return out;
+}
+
+void LoopClosure::writeResultCsv(const std::string& path) const {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    if (!out) throw std::runtime_error(tmp + ": cannot be written");
+    char line[320];
+    for (const auto& [index, kf] : graph_.keyframes()) {
+      const Eigen::Vector3d p = kf.T_w_b.translation();
+      const Eigen::Quaterniond q = Eigen::Quaterniond(kf.T_w_b.linear()).normalized();
+      std::snprintf(line, sizeof(line), "%lld,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,\n",
+                    static_cast<long long>(kf.t_ns), p.x(), p.y(), p.z(), q.w(), q.x(), q.y(),
+                    q.z());
+      out << line;
+    }
+    out.flush();
+    if (!out) throw std::runtime_error(tmp + ": write error");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error(path + ": cannot be replaced (" + ec.message() + ")");
+}
+
+std::vector<MapKeyframe> LoopClosure::mapKeyframes() const {
+  std::vector<MapKeyframe> out;
+  out.reserve(graph_.size());
+  for (const auto& [index, kf] : graph_.keyframes()) {
+    MapKeyframe m;
+    m.pose = kf;
+    if (detector_) {
+      const LoopKeyframe& lk = detector_->keyframe(index);
+      m.features = lk.features;
+      m.window_points_w = lk.window_points_w;
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+void LoopClosure::save(const std::string& folder) const { saveMap(folder, mapKeyframes()); }
+
+size_t LoopClosure::load(const std::string& folder) {
+  if (graph_.size() != 0) {
+    throw std::logic_error("LoopClosure::load: the graph already holds keyframes");
+  }
+  std::vector<MapKeyframe> map = loadMap(folder);
+  for (MapKeyframe& m : map) {
+    m.pose.sequence = 0;
+    graph_.addLoadedKeyframe(m.pose);
+    if (detector_) {
+      LoopKeyframe lk;
+      lk.index = m.pose.index;
+      lk.t_ns = m.pose.t_ns;
+      lk.T_w_b = m.pose.T_w_b;
+      lk.features = std::move(m.features);
+      lk.window_points_w = std::move(m.window_points_w);
+      vocabulary_->transform(lk.features.allDescriptors(), &lk.bow, &lk.direct,
+                             params_.detector.direct_index_level);
+      detector_->insertKeyframe(std::move(lk));
+    }
+    next_index_ = m.pose.index + 1;
+  }
+  stats_.loaded += static_cast<int64_t>(map.size());
+  return map.size();
+}
+
+}  // namespace vins::pose_graph
