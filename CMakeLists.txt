@@ -58,16 +58,21 @@ if(VINS_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
-# vins_add_gtest(<name> SOURCES ... LIBS ...): one gtest binary, its cases registered with ctest.
+# vins_add_gtest(<name> SOURCES ... LIBS ... [PROPERTIES <ctest property> <value> ...]): one gtest
+# binary, its cases registered with ctest (PROPERTIES: set on every case, e.g. FIXTURES_REQUIRED).
 function(vins_add_gtest name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     VINS_SHARED_DATA_DIR="${VINS_SHARED_DATA_DIR}"
     VINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set(properties)
+  if(ARG_PROPERTIES)
+    set(properties PROPERTIES ${ARG_PROPERTIES})
+  endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                       DISCOVERY_TIMEOUT 60)
+                       DISCOVERY_TIMEOUT 60 ${properties})
 endfunction()
 
 add_subdirectory(camera_models)

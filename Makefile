@@ -2,6 +2,7 @@
 #   make test    install what is missing, build with ROS (colcon) and without (plain CMake), run every test
 #   make build   install what is missing, colcon build into install/
 #   make demo    build, generate the default sequence, run the nodes on its bag, evaluate
+#   make sanitize  the core under ASan + UBSan in build/asan: its ctest and vins_run (not in test)
 # Debian's tools come first on PATH: a pyenv python3 breaks catkin (no catkin_pkg).
 SHELL := /bin/bash
 export PATH := /usr/bin:/bin:/usr/sbin:/sbin:$(PATH)
@@ -12,12 +13,12 @@ BUILD_TYPE ?= Release
 CORE_DIR   := $(ROOT)/build/core
 COLCON_ARGS := --event-handlers console_direct+ --cmake-args -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DVINS_WERROR=ON
 
-.PHONY: all deps deps-core build build-core test test-core test-ros demo clean help
+.PHONY: all deps deps-core build build-core test test-core test-ros demo rviz-check sanitize clean help
 
 all: build
 
 help:
-	@sed -n '2,5p' Makefile
+	@sed -n '2,6p' Makefile
 
 deps:
 	@bash scripts/install_deps.sh
@@ -53,6 +54,15 @@ test: deps
 # The ROS way on the default generated sequence: roslaunch + rosbag play, then ATE and plots.
 demo: build
 	bash scripts/demo.sh
+
+# rviz for real under Xvfb while a generated bag plays; screenshot in build/rviz_check/.
+rviz-check: build
+	@bash scripts/install_deps.sh --viewer
+	bash scripts/rviz_check.sh
+
+# The core built with -fsanitize=address,undefined (gcc) in build/asan: ctest + vins_run.
+sanitize: deps-core
+	JOBS=$(JOBS) bash scripts/sanitize.sh $(ROOT)/build/asan
 
 clean:
 	rm -rf build/core build/vins install log

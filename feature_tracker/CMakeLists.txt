@@ -4,6 +4,7 @@ add_library(vins_feature_tracker
   src/tracker_steps.cpp
   src/feature_tracker.cpp
   src/track_image.cpp
+  src/image_guard.cpp
 )
 target_include_directories(vins_feature_tracker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

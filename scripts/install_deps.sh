@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what building and testing `vins` needs on Debian 12, and nothing that is already there.
 #
-#   scripts/install_deps.sh [--core-only] [--venv DIR]
+#   scripts/install_deps.sh [--core-only] [--viewer] [--venv DIR]
+#   (--viewer adds rviz, Xvfb and ImageMagick for make rviz-check)
 #
 # Idempotent: a package already installed is skipped, and apt is not touched at all when nothing
 # is missing. Works as root or through sudo. Python tools from PyPI (evo, used by the evaluation)
@@ -12,11 +13,13 @@ set -eo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv_dir="${here}/build/venv"
 core_only=0
+viewer=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --core-only) core_only=1 ;;
+    --viewer) viewer=1 ;;
     --venv) venv_dir="$2"; shift ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "install_deps.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
   shift
@@ -37,12 +40,13 @@ ros_pkgs=(
   libroscpp-dev librosbag-dev libtf2-ros-dev libcv-bridge-dev libimage-transport-dev
   libstd-msgs-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
   libvisualization-msgs-dev libstd-srvs-dev
-  rosbash python3-roslaunch python3-rosbag python3-rostopic python3-rosnode
+  rosbash python3-roslaunch python3-rosbag python3-rostopic python3-rosnode python3-sensor-msgs
   colcon python3-colcon-ros python3-colcon-cmake python3-colcon-bash
   python3-colcon-test-result python3-colcon-package-selection
 )
 pkgs=("${core_pkgs[@]}")
 [[ $core_only -eq 1 ]] || pkgs+=("${ros_pkgs[@]}")
+if [[ $viewer -eq 1 ]]; then pkgs+=(rviz xvfb imagemagick); fi
 
 missing=()
 for p in "${pkgs[@]}"; do

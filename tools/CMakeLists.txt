@@ -5,11 +5,16 @@ target_link_libraries(vins_config_check PRIVATE
 install(TARGETS vins_config_check RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
 
 # The offline runner: tracker -> estimator in one process.
-add_library(vins_runner runner/src/euroc_dataset.cpp runner/src/offline_runner.cpp)
+add_library(vins_runner runner/src/euroc_dataset.cpp runner/src/offline_runner.cpp
+  runner/src/initialization_json.cpp)
 target_include_directories(vins_runner PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/runner/include>)
-target_link_libraries(vins_runner PUBLIC vins_feature_tracker vins_estimator
+target_link_libraries(vins_runner PUBLIC vins_feature_tracker vins_estimator vins_pose_graph
   PRIVATE opencv_imgcodecs)
+# Where the runner looks for the shipped vocabulary (loop_closure 1, no --vocabulary).
+target_compile_definitions(vins_runner PRIVATE
+  VINS_RUNNER_SOURCE_VOCABULARY="${VINS_POSE_GRAPH_VOCABULARY}"
+  VINS_RUNNER_INSTALLED_VOCABULARY="${CMAKE_INSTALL_PREFIX}/${VINS_SHARE_DESTINATION}/vocabulary/brief_k10L5.bin")
 install(TARGETS vins_runner
   ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
   LIBRARY DESTINATION ${VINS_LIB_DESTINATION})

@@ -6,6 +6,7 @@
 #include <exception>
 #include <iostream>
 #include <string>
+#include <utility>
 
 #include "vins/common/config_reader.h"
 #include "vins/runner/offline_runner.h"
@@ -14,9 +15,15 @@ namespace {
 
 void usage(std::ostream& os) {
   os << "usage: vins_run --config <config.yaml> --dataset <sequence folder holding mav0/> "
-        "[--out <dir>] [--no-progress]\n"
+        "[--out <dir>] [--no-progress] [--solver-time-limit]\n"
+        "       [--covariance] [--vocabulary FILE]\n"
         "  Writes <dir>/vins_result_no_loop.csv (t_ns,p,q,v per frame), summary.json and, when the\n"
-        "  extrinsic is estimated, extrinsic_parameter.csv. --out overrides output_path.\n";
+        "  extrinsic is estimated, extrinsic_parameter.csv. --out overrides output_path.\n"
+        "  --solver-time-limit stops each window solve at the config's max_solver_time as the\n"
+        "  nodes do (the result then depends on the machine's load).\n"
+        "  --covariance also writes pose_covariance.csv (see scripts/vins_nees.py).\n"
+        "  With loop_closure 1 the pose graph runs too and vins_result_loop.csv is written\n"
+        "  (--vocabulary: another BRIEF vocabulary than the shipped one).\n";
 }
 
 }  // namespace
@@ -44,6 +51,12 @@ int main(int argc, char** argv) {
       options.out_dir = value();
     } else if (a == "--no-progress") {
       options.progress = false;
+    } else if (a == "--solver-time-limit") {
+      options.solver_time_limit = true;
+    } else if (a == "--covariance") {
+      options.pose_covariance = true;
+    } else if (a == "--vocabulary") {
+      options.vocabulary_path = value();
     } else if (a.find(":=") != std::string::npos) {
       continue;  // ROS remappings from rosrun/roslaunch
     } else {
@@ -61,6 +74,21 @@ int main(int argc, char** argv) {
     std::printf("vins_run: %d frames, initialized at %s s, %d failure resets, %d tracked frames -> %s\n",
                 s.frames, s.initialized_at_s ? std::to_string(*s.initialized_at_s).c_str() : "never",
                 s.failure_resets, s.tracked_frames, s.result_path.c_str());
+    if (s.loop_keyframes > 0) {
+      std::printf("vins_run: pose graph: %lld keyframes, %lld loops -> vins_result_loop.csv\n",
+                  static_cast<long long>(s.loop_keyframes), static_cast<long long>(s.loops));
+    }
+    std::printf("vins_run: per-module time [ms] (one thread)   median      p95    count\n");
+    const std::pair<const char*, const vins::runner::TimingStat*> rows[] = {
+        {"tracker (per image)", &s.tracker},
+        {"preintegration (per frame)", &s.preintegration},
+        {"window optimization (per frame)", &s.optimization},
+        {"marginalization (per frame)", &s.marginalization},
+        {"initialization (per success)", &s.initialization},
+        {"loop closure (per keyframe)", &s.loop_closure}};
+    for (const auto& [name, t] : rows) {
+      std::printf("vins_run:   %-34s %8.2f %8.2f %8zu\n", name, t->median_ms, t->p95_ms, t->count);
+    }
     std::printf("vins_run: cpu %.2f s, wall %.2f s for %.2f s of data (%.3f cpu-s per s)\n", s.cpu_s,
                 s.wall_s, s.data_s, s.data_s > 0 ? s.cpu_s / s.data_s : 0.0);
   } catch (const vins::ConfigError& e) {

@@ -4,6 +4,7 @@ add_library(vins_estimator
   src/pose_manifold.cpp
   src/feature_manager.cpp
   src/measurement_sync.cpp
+  src/imu_guard.cpp
   src/estimator.cpp
   src/estimator_init.cpp
   src/window_optimizer.cpp
@@ -38,3 +39,8 @@ if(VINS_ROS_ENABLED)
   target_link_libraries(vins_estimator_node PRIVATE vins_estimator opencv_core ${catkin_LIBRARIES})
   install(TARGETS vins_estimator_node RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
 endif()
+
+# vins_propagate_bench: per-sample cost of the imu_propagate output (median, 95th percentile).
+add_executable(vins_propagate_bench bench/bench_propagate.cpp)
+target_link_libraries(vins_propagate_bench PRIVATE vins_estimator)
+install(TARGETS vins_propagate_bench RUNTIME DESTINATION ${VINS_BIN_DESTINATION})

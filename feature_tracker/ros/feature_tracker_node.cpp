@@ -11,6 +11,7 @@
 #include <std_msgs/Bool.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <exception>
 #include <memory>
 #include <sstream>
@@ -20,6 +21,7 @@
 #include "conversions.h"
 #include "vins/camera_models/camera.h"
 #include "vins/feature_tracker/feature_tracker.h"
+#include "vins/feature_tracker/image_guard.h"
 #include "vins/feature_tracker/tracker_params.h"
 
 namespace {
@@ -31,7 +33,8 @@ class FeatureTrackerNode {
   FeatureTrackerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh,
                      const vins::tracker::TrackerParams& params,
                      vins::camera_models::CameraPtr camera)
-      : tracker_(params, std::move(camera)) {
+      : guard_(vins::tracker::ImageGuardOptions::forCamera(*camera)),
+        tracker_(params, std::move(camera)) {
     feature_pub_ = pnh.advertise<sensor_msgs::PointCloud>("feature", 1000);
     image_pub_ = pnh.advertise<sensor_msgs::Image>("feature_img", 1000);
     restart_pub_ = pnh.advertise<std_msgs::Bool>("restart", 1000);
@@ -39,7 +42,24 @@ class FeatureTrackerNode {
     ROS_INFO("feature_tracker: listening on %s", params.image_topic.c_str());
   }
 
+  /// One line a test can parse: what the image guard dropped over the run (plain stdout: after
+  /// ros::shutdown() rosconsole no longer prints).
+  ~FeatureTrackerNode() {
+    const vins::tracker::ImageGuardCounts& c = guard_.counts();
+    std::printf(
+        "feature_tracker summary: images_accepted=%lld image_empty=%lld image_wrong_type=%lld "
+        "image_wrong_size=%lld image_duplicate_stamp=%lld image_out_of_order=%lld "
+        "image_uniform=%lld image_frozen=%lld image_clock_resets=%lld other_rejected=%lld\n",
+        ll(c.accepted), ll(c.empty), ll(c.wrong_type), ll(c.wrong_size), ll(c.duplicate_stamp),
+        ll(c.out_of_order), ll(c.uniform), ll(c.frozen), ll(c.clock_resets), ll(rejected_));
+    std::fflush(stdout);
+  }
+  FeatureTrackerNode(const FeatureTrackerNode&) = delete;
+  FeatureTrackerNode& operator=(const FeatureTrackerNode&) = delete;
+
  private:
+  static long long ll(std::int64_t v) { return static_cast<long long>(v); }
+
   void reject(const std::string& why) {
     ++rejected_;
     ROS_WARN_THROTTLE(5.0, "feature_tracker: image dropped: %s (%lld dropped so far)", why.c_str(),
@@ -53,9 +73,16 @@ class FeatureTrackerNode {
       reject(error);
       return;
     }
+    // Wrong size, uniform, frozen, duplicate or backward stamps: dropped and counted, one line
+    // per kind at most every 5 s of data (the guard's message carries the count).
+    const std::int64_t t_ns = conv::stampNs(msg->header);
+    std::string message;
+    const vins::tracker::ImageVerdict verdict = guard_.check(t_ns, mono, &message);
+    if (!message.empty()) ROS_WARN("feature_tracker: %s", message.c_str());
+    if (!vins::tracker::isAccepted(verdict)) return;
     vins::tracker::FeatureFrame frame;
     try {
-      frame = tracker_.processImage(conv::stampNs(msg->header), mono);
+      frame = tracker_.processImage(t_ns, mono);
     } catch (const std::exception& e) {
       reject(e.what());
       return;
@@ -74,6 +101,7 @@ class FeatureTrackerNode {
     }
   }
 
+  vins::tracker::ImageGuard guard_;
   vins::tracker::FeatureTracker tracker_;
   ros::Publisher feature_pub_, image_pub_, restart_pub_;
   ros::Subscriber image_sub_;

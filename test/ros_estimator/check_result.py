@@ -111,8 +111,8 @@ def main():
         failures.append("no /vins_estimator/odometry message seen")
     if abs(odom["count"] - len(rows)) > 2:
         failures.append(f"{odom['count']} odometry messages but {len(rows)} result rows")
-    for name in ("camera_pose", "point_cloud", "path", "extrinsic", "keyframe_pose",
-                 "keyframe_point"):
+    for name in ("camera_pose", "point_cloud", "history_cloud", "path", "extrinsic",
+                 "keyframe_pose", "keyframe_point"):
         if counts["/vins_estimator/" + name]["count"] == 0:
             failures.append(f"no /vins_estimator/{name} message seen")
     if prop["count"] == 0:
@@ -138,6 +138,16 @@ def main():
               f"span (IMU {expected / max(span, 1e-9):.1f} Hz)")
         if ratio < 0.95:
             failures.append(f"imu_propagate covers only {ratio:.3f} of the IMU samples")
+        lat = counts.get("imu_propagate_latency", {"count": 0})
+        if lat["count"]:
+            # Reported, not asserted (wall time on a shared machine): vins_propagate_bench
+            # measures the node's own cost.
+            print(f"imu_propagate latency after /imu0 (this process's receive times): median "
+                  f"{lat['median_ms']:.3f} ms, 95th {lat['p95_ms']:.3f} ms over {lat['count']}")
+    print(f"odometry with a pose covariance: {odom.get('with_covariance', 0)} of {odom['count']}")
+    if odom["count"] and odom.get("with_covariance", 0) < 0.9 * odom["count"]:
+        failures.append(f"only {odom.get('with_covariance', 0)} of {odom['count']} odometry "
+                        "messages carry a pose covariance")
 
     for f in failures:
         print("FAIL:", f)

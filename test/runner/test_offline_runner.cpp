@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -67,6 +68,13 @@ TEST_F(OfflineRunnerTest, InitializesTracksAndWritesTheOriginalsFiles) {
                           "\"R_b_c\"", "\"p_b_c\"", "\"cpu_s\"", "\"wall_s\""}) {
     EXPECT_NE(json.find(key), std::string::npos) << key;
   }
+  // initialization.json: one initialization with both windows (scripts/vins_init_report.py).
+  const std::string init = readAll(*root_ / "out_a" / "initialization.json");
+  for (const char* key : {"\"vins-initialization-1\"", "\"index\": 1", "\"tries\"", "\"scale\"",
+                          "\"aligned\"", "\"optimized\"", "\"q_wxyz\""}) {
+    EXPECT_NE(init.find(key), std::string::npos) << key;
+  }
+  EXPECT_EQ(init.find("\"index\": 2"), std::string::npos);
 
   // vins_result_no_loop.csv: t_ns,px,py,pz,qw,qx,qy,qz,vx,vy,vz, against the ground truth.
   std::map<int64_t, sim::PoseSample> gt;
@@ -101,6 +109,29 @@ TEST_F(OfflineRunnerTest, InitializesTracksAndWritesTheOriginalsFiles) {
             << " s, ATE (pos+yaw) " << ate << " m over " << rows << " frames, cpu "
             << s.cpu_s << " s\n";
   EXPECT_LT(ate, 0.06);
+
+  // The generated config has loop_closure 1: the pose graph ran on the keyframes and rewrote
+  // vins_result_loop.csv (t_ns,px,py,pz,qw,qx,qy,qz, per keyframe, increasing stamps).
+  EXPECT_GT(s.loop_keyframes, 10);
+  std::ifstream loop_csv(*root_ / "out_a" / "vins_result_loop.csv");
+  ASSERT_TRUE(loop_csv.good());
+  int loop_rows = 0;
+  int64_t last_t = 0;
+  for (std::string line; std::getline(loop_csv, line);) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) f.push_back(cell);
+    ASSERT_GE(f.size(), 8u) << line;
+    const int64_t t = std::stoll(f[0]);
+    EXPECT_GT(t, last_t);
+    last_t = t;
+    ASSERT_NE(gt.find(t), gt.end());
+    const Eigen::Quaterniond q(std::stod(f[4]), std::stod(f[5]), std::stod(f[6]), std::stod(f[7]));
+    EXPECT_NEAR(q.norm(), 1.0, 1e-6);
+    ++loop_rows;
+  }
+  EXPECT_EQ(loop_rows, s.loop_keyframes);
+  EXPECT_NE(json.find("\"loop_closure\""), std::string::npos);
 }
 
 TEST_F(OfflineRunnerTest, IsDeterministic) {
@@ -109,6 +140,9 @@ TEST_F(OfflineRunnerTest, IsDeterministic) {
   const std::string b = readAll(*root_ / "out_b" / "vins_result_no_loop.csv");
   EXPECT_FALSE(b.empty());
   EXPECT_EQ(b, readAll(*root_ / "out_c" / "vins_result_no_loop.csv"));
+  const std::string lb = readAll(*root_ / "out_b" / "vins_result_loop.csv");
+  EXPECT_FALSE(lb.empty());
+  EXPECT_EQ(lb, readAll(*root_ / "out_c" / "vins_result_loop.csv"));
 }
 
 TEST_F(OfflineRunnerTest, BadInputIsAClearErrorOrACountedSkip) {
@@ -122,7 +156,7 @@ TEST_F(OfflineRunnerTest, BadInputIsAClearErrorOrACountedSkip) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("cam0/data.csv"), std::string::npos) << e.what();
   }
-  // NaN and garbled IMU rows are skipped and counted.
+  // Garbled IMU rows are skipped and counted; NaN rows are kept for the ImuGuard (test/faults).
   const fs::path bad = *root_ / "bad_imu";
   fs::create_directories(bad / "mav0" / "cam0");
   fs::create_directories(bad / "mav0" / "imu0");
@@ -130,8 +164,9 @@ TEST_F(OfflineRunnerTest, BadInputIsAClearErrorOrACountedSkip) {
   std::ofstream(bad / "mav0" / "imu0" / "data.csv")
       << "#t,w,w,w,a,a,a\n100,0,0,0,0,0,9.8\n105,nan,0,0,0,0,9.8\n110,0,0,0,0,0\n115,0,0,0,0,0,9.8\n";
   const EurocDataset d = EurocDataset::load(bad.string());
-  EXPECT_EQ(d.imu.size(), 2u);
-  EXPECT_EQ(d.skipped_imu_rows, 2);
+  ASSERT_EQ(d.imu.size(), 3u);
+  EXPECT_TRUE(std::isnan(d.imu[1].gyr_radps.x()));
+  EXPECT_EQ(d.skipped_imu_rows, 1);
 }
 
 }  // namespace

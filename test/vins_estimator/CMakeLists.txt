@@ -18,3 +18,11 @@ vins_add_gtest(vins_estimator_initialization_test
   LIBS vins_estimator vins_sim)
 vins_add_gtest(vins_estimator_sim_test SOURCES test_estimator_sim.cpp
   LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)
+# Issue #6: the initialization report, its accuracy, failure recovery (generated features, no
+# rendering).
+vins_add_gtest(vins_estimator_init_report_test
+  SOURCES test_estimator_init_report.cpp test_estimator_recovery.cpp
+  LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)
+# The estimator's map outputs (keyframe_point, history_cloud) against the generated walls.
+vins_add_gtest(vins_estimator_outputs_test SOURCES test_estimator_outputs.cpp
+  LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)

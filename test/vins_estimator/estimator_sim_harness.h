@@ -5,7 +5,9 @@
 // spline. No images, no tracker: the estimator's mathematics in isolation.
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <random>
 #include <vector>
@@ -21,11 +23,16 @@ namespace vins_test {
 
 struct SimRunOptions {
   std::string preset = "short";
+  std::string shared_data_dir;  ///< folder holding euroc_gt/ (the replay presets mh01, v101)
   double duration_s = 12.0;
   double frame_rate_hz = 10.0;
   double pixel_noise_px = 0.5;
   bool imu_noise = true;
   int num_landmarks = 1500;
+  /// Extra landmarks spread through the hall's volume (obstacles, like the rendered scenes'):
+  /// with walls only, a view of one wall is a planar scene, where the essential matrix of two
+  /// close frames has two exact solutions (the relative pose can pick the one ~1 deg off).
+  int num_interior_landmarks = 0;
   int max_features = 150;
   uint32_t seed = 1;
   double td_true_s = 0.0;
@@ -33,6 +40,23 @@ struct SimRunOptions {
   bool first_order_velocity = false;  ///< the original's velocity, sharing the current noise  ///< images stamped this much early: stamp + td = true (IMU) time
   double accel_random_walk = 3.0e-3;  ///< EuRoC's ADIS16448 datasheet values by default
   double gyro_random_walk = 1.9393e-05;
+  Eigen::Vector3d initial_gyro_bias = Eigen::Vector3d(0.003, -0.002, 0.001);
+  Eigen::Vector3d initial_accel_bias = Eigen::Vector3d(0.02, -0.01, 0.03);
+  /// Fault injection: may edit a generated frame (drop points, set restart); false drops it.
+  /// A frame left with restart = true is handled as the offline runner does (the synchronizer's
+  /// frames cleared, the estimator reset) before it is fed.
+  std::function<bool(vins::tracker::FeatureFrame&)> frame_hook;
+  /// Fault injection: may edit a measured IMU sample; false drops it.
+  std::function<bool(vins::estimator::ImuSample&)> imu_hook;
+  /// Called after each processed frame.
+  std::function<void(const vins::estimator::Estimator&, const vins::tracker::FeatureFrame&)>
+      after_frame;
+};
+
+/// A reset of the estimator seen by the harness: a failure or a restart.
+struct SimReset {
+  int64_t t_ns = 0;
+  vins::estimator::FailureReason reason = vins::estimator::FailureReason::kNone;
 };
 
 struct SimRunResult {
@@ -45,7 +69,31 @@ struct SimRunResult {
   double td_s = 0.0;
   Eigen::Matrix3d R_b_c = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_b_c = Eigen::Vector3d::Zero();
+  std::vector<vins::estimator::InitializationReport> initializations;  ///< every success
+  std::vector<SimReset> resets;
+  vins::sim::SimTrajectory traj;               ///< the ground truth
+  std::vector<Eigen::Vector3d> imu_gyro_bias;  ///< true gyro bias of each IMU sample
+  int64_t imu_start_ns = 0, imu_period_ns = 5'000'000;
+  /// @brief True gyroscope bias at @p t_ns (the nearest earlier IMU sample's).
+  Eigen::Vector3d trueGyroBias(int64_t t_ns) const {
+    if (imu_gyro_bias.empty()) return Eigen::Vector3d::Zero();
+    const int64_t k = std::max<int64_t>(0, (t_ns - imu_start_ns) / imu_period_ns);
+    return imu_gyro_bias[std::min<std::size_t>(static_cast<std::size_t>(k),
+                                               imu_gyro_bias.size() - 1)];
+  }
 };
+
+/// The estimator's parameters for the harness: the EuRoC cam0 extrinsic, g = 9.81 (the
+/// generator's), the stock VINS-Mono noise and solver settings.
+inline vins::estimator::EstimatorParams simEstimatorParams() {
+  vins::estimator::EstimatorParams p;
+  p.output_path = "/tmp";
+  const Eigen::Isometry3d T_b_c = vins::sim::eurocCam0TBodyCamera();
+  p.R_b_c = T_b_c.linear();
+  p.p_b_c = T_b_c.translation();
+  p.g_norm = 9.81;
+  return p;
+}
 
 inline Eigen::Isometry3d bodyPose(const vins::sim::TrajectoryState& s) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -59,7 +107,7 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
                                     const vins::estimator::EstimatorOptions& est_options,
                                     const SimRunOptions& o) {
   using vins::estimator::ImuSample;
-  const vins::sim::SimTrajectory traj = vins::sim::makePreset(o.preset, o.seed);
+  const vins::sim::SimTrajectory traj = vins::sim::makePreset(o.preset, o.seed, o.shared_data_dir);
   const int64_t end_ns =
       std::min(traj.end_ns, traj.start_ns + static_cast<int64_t>(o.duration_s * 1e9));
   vins::sim::ImuNoiseParams imu_params;
@@ -67,13 +115,24 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
   imu_params.accelerometer_random_walk = o.accel_random_walk;
   imu_params.gyroscope_random_walk = o.gyro_random_walk;
   imu_params.seed = o.seed;
-  imu_params.initial_gyro_bias_rad_s = Eigen::Vector3d(0.003, -0.002, 0.001);
-  imu_params.initial_accel_bias_m_s2 = Eigen::Vector3d(0.02, -0.01, 0.03);
+  imu_params.initial_gyro_bias_rad_s = o.initial_gyro_bias;
+  imu_params.initial_accel_bias_m_s2 = o.initial_accel_bias;
   const vins::sim::ImuSimulation imu = vins::sim::synthesizeImu(traj.spline, traj.start_ns, end_ns, imu_params);
 
   std::mt19937 rng(o.seed + 17);
-  // Landmarks on the hall's six faces.
-  const vins::sim::Hall hall;
+  // Landmarks on the hall's six faces; replays of real motion get walls 2.5 m beyond their
+  // extent (as the sequence generator's scene).
+  vins::sim::Hall hall;
+  if (!traj.procedural) {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+    for (int64_t t = traj.start_ns; t <= end_ns; t += 10'000'000) {
+      const Eigen::Vector3d p = traj.spline.evaluateNs(t).p_w_b;
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    hall.min_m = lo - Eigen::Vector3d(2.5, 2.5, 1.0);
+    hall.max_m = hi + Eigen::Vector3d(2.5, 2.5, 1.5);
+  }
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   std::vector<Eigen::Vector3d> landmarks;
   for (int i = 0; i < o.num_landmarks; ++i) {
@@ -85,6 +144,11 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
     p[axis] = face % 2 == 0 ? hall.min_m[axis] : hall.max_m[axis];
     landmarks.push_back(p);
   }
+  for (int i = 0; i < o.num_interior_landmarks; ++i) {
+    landmarks.emplace_back(hall.min_m.x() + u01(rng) * (hall.max_m - hall.min_m).x(),
+                           hall.min_m.y() + u01(rng) * (hall.max_m - hall.min_m).y(),
+                           hall.min_m.z() + u01(rng) * (hall.max_m - hall.min_m).z());
+  }
   const Eigen::Isometry3d T_b_c = vins::sim::eurocCam0TBodyCamera();
   std::normal_distribution<double> pixel_noise(0.0, o.pixel_noise_px);
   const double f = 460.0, cx = 376.0, cy = 240.0;
@@ -92,6 +156,10 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
   vins::estimator::Estimator estimator(params, est_options);
   SimRunResult result;
   result.start_ns = traj.start_ns;
+  result.traj = traj;
+  result.imu_gyro_bias = imu.gyro_bias_rad_s;
+  result.imu_start_ns = traj.start_ns;
+  result.imu_period_ns = imu_params.periodNs();
   std::map<int64_t, int> track_count;
   std::map<int64_t, Eigen::Vector2d> last_xy, last2_xy;
   const int64_t period = static_cast<int64_t>(1e9 / o.frame_rate_hz);
@@ -104,7 +172,8 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
     // The IMU up to a little past the frame (the synchronizer cuts it at stamp + td estimate).
     while (imu_index < imu.measured.size() && imu.measured[imu_index].t_ns <= t + guard_ns) {
       const auto& m = imu.measured[imu_index];
-      sync.addImu(ImuSample{m.t_ns, m.accel_m_s2, m.gyro_rad_s});
+      ImuSample sample{m.t_ns, m.accel_m_s2, m.gyro_rad_s};
+      if (!o.imu_hook || o.imu_hook(sample)) sync.addImu(sample);
       ++imu_index;
     }
     const vins::sim::TrajectoryState truth = traj.spline.evaluateNs(t);
@@ -164,9 +233,23 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
     frame.publish = prev_frame_ns != traj.start_ns;
     prev_frame_ns = t;
     if (!frame.publish) continue;  // the tracker never publishes its first image
+    if (o.frame_hook && !o.frame_hook(frame)) continue;
+    if (frame.restart) {
+      sync.clearFrames();
+      estimator.reset();
+    }
     sync.addFrame(frame);
     while (auto m = sync.next(estimator.td_s())) {
+      const int failures_before = estimator.failureCount();
+      const int inits_before = estimator.initializationCount();
       estimator.processFrame(m->frame, m->imu);
+      if (estimator.failureCount() > failures_before || m->frame.restart) {
+        result.resets.push_back(SimReset{m->frame.t_ns, estimator.lastFailure()});
+      }
+      if (estimator.initializationCount() > inits_before) {
+        result.initializations.push_back(*estimator.lastInitialization());
+      }
+      if (o.after_frame) o.after_frame(estimator, m->frame);
       if (estimator.tracking()) {
         const int64_t t_true = m->frame.t_ns + td_ns;
         result.estimates.push_back(estimator.newestState());

@@ -9,16 +9,6 @@
 namespace vins::estimator {
 namespace {
 
-EstimatorParams simParams() {
-  EstimatorParams p;
-  p.output_path = "/tmp";
-  const Eigen::Isometry3d T_b_c = vins::sim::eurocCam0TBodyCamera();
-  p.R_b_c = T_b_c.linear();
-  p.p_b_c = T_b_c.translation();
-  p.g_norm = 9.81;
-  return p;  // stock VINS-Mono noise and solver settings
-}
-
 struct Errors {
   double ate_m, init_s, gyro_bias_err, vel_err_m_s;
 };
@@ -66,7 +56,7 @@ TEST(EstimatorSim, TracksFromPerturbedGroundTruth) {
     }
     return std::optional<std::vector<NavState>>(states);
   };
-  const vins_test::SimRunResult r = vins_test::runOnSimulation(simParams(), opts, o);
+  const vins_test::SimRunResult r = vins_test::runOnSimulation(vins_test::simEstimatorParams(), opts, o);
   const Errors e = evaluate(r, "perturbed start");
   ASSERT_GT(r.estimates.size(), 40u);
   EXPECT_EQ(r.failures, 0);
@@ -80,7 +70,7 @@ TEST(EstimatorSim, InitializesFromAMovingStartAndTracks) {
     vins_test::SimRunOptions o;
     o.preset = preset;
     o.duration_s = 10.0;
-    const vins_test::SimRunResult r = vins_test::runOnSimulation(simParams(), EstimatorOptions{}, o);
+    const vins_test::SimRunResult r = vins_test::runOnSimulation(vins_test::simEstimatorParams(), EstimatorOptions{}, o);
     const Errors e = evaluate(r, preset);
     SCOPED_TRACE(preset);
     ASSERT_TRUE(r.initialized_ns.has_value()) << "never initialized";
@@ -106,7 +96,7 @@ TEST(EstimatorSim, EstimatesTheTimeOffsetWithoutBias) {
     o.duration_s = 12.0;
     o.td_true_s = c.td_true_s;
     o.first_order_velocity = c.backward_difference;
-    EstimatorParams p = simParams();
+    EstimatorParams p = vins_test::simEstimatorParams();
     p.estimate_td = true;
     const vins_test::SimRunResult r = vins_test::runOnSimulation(p, EstimatorOptions{}, o);
     const Errors e = evaluate(r, "time offset");
@@ -128,7 +118,7 @@ TEST(EstimatorSim, RefinesAPerturbedExtrinsic) {
   vins_test::SimRunOptions o;
   o.preset = "fast";
   o.duration_s = 12.0;
-  EstimatorParams p = simParams();
+  EstimatorParams p = vins_test::simEstimatorParams();
   const Eigen::Matrix3d R_true = p.R_b_c;
   const Eigen::Vector3d p_true = p.p_b_c;
   p.extrinsic_mode = ExtrinsicMode::kRefine;

@@ -134,6 +134,68 @@ TEST(InitializationAlignment, RecoversScaleGravityVelocitiesExactly) {
   }
 }
 
+TEST(InitializationAlignment, InverseScaleFormulationIsExactToo) {
+  for (const char* preset : {"short", "fast"}) {
+    const Window w = makeWindow(preset, 11, 1.0, Eigen::Vector3d::Zero(), 3.7);
+    const AlignmentResult r =
+        linearAlignment(w.frames, eurocPbc(), kGravity, ScaleFormulation::kInverseScale);
+    ASSERT_TRUE(r.ok()) << preset << ": " << r.message;
+    EXPECT_LT(std::abs(r.scale - w.scale_true) / w.scale_true, 1e-6) << preset;
+    EXPECT_LT(std::abs(r.scale_linear - w.scale_true) / w.scale_true, 1e-6) << preset;
+    EXPECT_LT((r.g_c0 - w.g_c0_true).norm() / kGravity, 1e-6) << preset;
+    EXPECT_LT((r.g_c0_linear - w.g_c0_true).norm() / kGravity, 1e-6) << preset;
+    EXPECT_LT(maxVelocityRelError(r, w), 1e-6) << preset;
+    EXPECT_LT(r.scale_rel_std, 1e-6) << preset;
+  }
+  // A negative scale is still rejected.
+  Window w = makeWindow("short", 11, 1.0, Eigen::Vector3d::Zero(), 3.7);
+  for (auto& f : w.frames) f.p_c0_c = -f.p_c0_c;
+  EXPECT_EQ(linearAlignment(w.frames, eurocPbc(), kGravity, ScaleFormulation::kInverseScale).status,
+            AlignmentStatus::kNonPositiveScale);
+}
+
+TEST(InitializationAlignment, NoisySfmPositionsBiasTheScaleOfTheOriginalFormulationOnly) {
+  // SfM camera centres with independent noise (0.5 mm metric; a 0.5 px SfM over 1 s jitters by
+  // 1-3 mm): the original formulation regresses the IMU terms on the noisy displacements and
+  // shrinks the scale (regression dilution); the inverse one has the noise on its observations.
+  // Mean relative scale error over 200 draws (fixed seed), and the spread of both.
+  const double scale_true = 2.0;
+  const Window w = makeWindow("short", 11, 1.0, Eigen::Vector3d::Zero(), scale_true);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const double sigma = 0.0005 / scale_true;  // SfM units
+  double mean_direct = 0.0, mean_inverse = 0.0, spread_direct = 0.0, spread_inverse = 0.0;
+  double mean_std = 0.0;
+  const int draws = 200;
+  for (int d = 0; d < draws; ++d) {
+    std::vector<AlignmentFrame> noisy = w.frames;
+    for (auto& f : noisy) f.p_c0_c += sigma * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    const AlignmentResult a = linearAlignment(noisy, eurocPbc(), kGravity);
+    const AlignmentResult b =
+        linearAlignment(noisy, eurocPbc(), kGravity, ScaleFormulation::kInverseScale);
+    const double ea = a.ok() ? a.scale / scale_true - 1.0 : -1.0;
+    const double eb = b.ok() ? b.scale / scale_true - 1.0 : -1.0;
+    mean_direct += ea / draws;
+    mean_inverse += eb / draws;
+    spread_direct += ea * ea / draws;
+    spread_inverse += eb * eb / draws;
+    mean_std += b.scale_rel_std / draws;
+  }
+  spread_direct = std::sqrt(spread_direct);
+  spread_inverse = std::sqrt(spread_inverse);
+  std::printf(
+      "[alignment noise] mean scale error: original %+.2f %% (rms %.2f %%), inverse "
+      "%+.2f %% (rms %.2f %%), mean reported std %.2f %%\n",
+      100 * mean_direct, 100 * spread_direct, 100 * mean_inverse, 100 * spread_inverse,
+      100 * mean_std);
+  EXPECT_LT(mean_direct, -0.05);                   // the original shrinks the scale
+  EXPECT_LT(std::abs(mean_inverse), 0.02);         // the inverse one does not
+  EXPECT_LT(spread_inverse, 0.5 * spread_direct);  // and its error is smaller overall
+  // The reported std is of the order of the actual error.
+  EXPECT_GT(mean_std, 0.3 * spread_inverse);
+  EXPECT_LT(mean_std, 3.0 * spread_inverse);
+}
+
 TEST(InitializationAlignment, GyroscopeBiasFromRotations) {
   const Eigen::Vector3d bg_true(0.02, -0.015, 0.01);
   Window w = makeWindow("short", 11, 1.0, bg_true, 2.0);

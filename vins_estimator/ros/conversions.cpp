@@ -10,10 +10,6 @@ namespace vins::estimator::ros_conversions {
 
 namespace {
 
-bool finite3(double x, double y, double z) {
-  return std::isfinite(x) && std::isfinite(y) && std::isfinite(z);
-}
-
 geometry_msgs::Point32 toPoint32(const Eigen::Vector3d& p) {
   geometry_msgs::Point32 q;
   q.x = static_cast<float>(p.x());
@@ -35,10 +31,9 @@ ros::Time toRosTime(std::int64_t t_ns) {
   return t;
 }
 
-std::optional<ImuSample> toImuSample(const sensor_msgs::Imu& msg) {
+ImuSample toImuSample(const sensor_msgs::Imu& msg) {
   const auto& a = msg.linear_acceleration;
   const auto& w = msg.angular_velocity;
-  if (!finite3(a.x, a.y, a.z) || !finite3(w.x, w.y, w.z)) return std::nullopt;
   ImuSample s;
   s.t_ns = stampNs(msg.header);
   s.acc_mps2 = Eigen::Vector3d(a.x, a.y, a.z);
@@ -146,29 +141,17 @@ sensor_msgs::PointCloud toPointCloud(const std::vector<Eigen::Vector3d>& points_
   return cloud;
 }
 
-sensor_msgs::PointCloud toKeyframePoints(const FeatureManager& features, int frame_index,
-                                         const std::vector<Eigen::Matrix3d>& R_w_b,
-                                         const std::vector<Eigen::Vector3d>& p_w_b,
-                                         const Eigen::Matrix3d& R_b_c, const Eigen::Vector3d& p_b_c,
+sensor_msgs::PointCloud toKeyframePoints(const std::vector<KeyframePoint>& points,
                                          const ros::Time& stamp) {
   sensor_msgs::PointCloud cloud;
   cloud.header.stamp = stamp;
   cloud.header.frame_id = "world";
-  for (const FeatureTrack& t : features.tracks()) {
-    if (t.state != FeatureTrack::State::kSolved || t.depth_m <= 0.0) continue;
-    if (t.start_frame >= frame_index || t.endFrame() < frame_index) continue;
-    const auto s = static_cast<std::size_t>(t.start_frame);
-    if (s >= R_w_b.size() || s >= p_w_b.size()) continue;
-    const Eigen::Vector3d& x0 = t.observations.front().xyz;
-    const Eigen::Vector3d p_c = x0 / x0.z() * t.depth_m;
-    const Eigen::Vector3d p_w = R_w_b[s] * (R_b_c * p_c + p_b_c) + p_w_b[s];
-    const FeatureObservation& obs =
-        t.observations[static_cast<std::size_t>(frame_index - t.start_frame)];
-    cloud.points.push_back(toPoint32(p_w));
+  for (const KeyframePoint& p : points) {
+    cloud.points.push_back(toPoint32(p.p_w));
     sensor_msgs::ChannelFloat32 ch;
-    ch.values = {static_cast<float>(obs.xyz.x()), static_cast<float>(obs.xyz.y()),
-                 static_cast<float>(obs.uv_px.x()), static_cast<float>(obs.uv_px.y()),
-                 static_cast<float>(t.id)};
+    ch.values = {static_cast<float>(p.xyz.x()), static_cast<float>(p.xyz.y()),
+                 static_cast<float>(p.uv_px.x()), static_cast<float>(p.uv_px.y()),
+                 static_cast<float>(p.id)};
     cloud.channels.push_back(std::move(ch));
   }
   return cloud;

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "vins/estimator/estimator.h"
 #include "vins/estimator/feature_manager.h"
 #include "vins/estimator/imu_propagator.h"
 #include "vins/estimator/imu_types.h"
@@ -30,8 +31,9 @@ std::int64_t stampNs(const std_msgs::Header& header);
 ros::Time toRosTime(std::int64_t t_ns);
 
 /// @brief The sample of a sensor_msgs/Imu (linear_acceleration = specific force [m/s^2],
-/// angular_velocity [rad/s]); nullopt when a value is NaN or infinite.
-std::optional<ImuSample> toImuSample(const sensor_msgs::Imu& msg);
+/// angular_velocity [rad/s]), NaN and inf values included: the node's ImuGuard drops and counts
+/// them.
+ImuSample toImuSample(const sensor_msgs::Imu& msg);
 
 /// @brief The FeatureFrame of VINS-Mono's `feature` message (points = (x, y, 1); channels
 /// id_of_point, u_of_point, v_of_point, velocity_x_of_point, velocity_y_of_point, found by name).
@@ -60,15 +62,10 @@ geometry_msgs::TransformStamped toTransform(const Eigen::Vector3d& p, const Eige
 sensor_msgs::PointCloud toPointCloud(const std::vector<Eigen::Vector3d>& points_w,
                                      const ros::Time& stamp, const std::string& frame_id);
 
-/// @brief The original's `keyframe_point` for window frame @p frame_index: every solved feature
-/// that starts before it and is observed in it, as its world point (from its depth in its start
-/// frame); one channel per point holding [x, y (normalized, in that frame), u, v (pixels), id]
-/// (VINS-Mono's layout, read by the pose graph).
-/// @p R_w_b and @p p_w_b are the window's body poses (index = window slot).
-sensor_msgs::PointCloud toKeyframePoints(const FeatureManager& features, int frame_index,
-                                         const std::vector<Eigen::Matrix3d>& R_w_b,
-                                         const std::vector<Eigen::Vector3d>& p_w_b,
-                                         const Eigen::Matrix3d& R_b_c, const Eigen::Vector3d& p_b_c,
+/// @brief The original's `keyframe_point` (Estimator::keyframePoints() of one window frame): the
+/// world points; one channel per point holding [x, y (normalized, in that frame), u, v (pixels),
+/// id] (VINS-Mono's layout, read by the pose graph).
+sensor_msgs::PointCloud toKeyframePoints(const std::vector<KeyframePoint>& points,
                                          const ros::Time& stamp);
 
 }  // namespace vins::estimator::ros_conversions

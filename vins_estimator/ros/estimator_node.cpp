@@ -3,7 +3,8 @@
 // Thin ROS node around vins::estimator::Estimator. Subscribes `imu_topic` (sensor_msgs/Imu),
 // /feature_tracker/feature (sensor_msgs/PointCloud) and /feature_tracker/restart (std_msgs/Bool);
 // publishes under ~ (VINS-Mono's names): imu_propagate (IMU rate), odometry, path, camera_pose,
-// point_cloud, extrinsic, keyframe_pose, keyframe_point, and tf world->body, body->camera; writes
+// point_cloud, history_cloud, extrinsic, keyframe_pose, keyframe_point, and tf world->body,
+// body->camera; writes
 // <output_path>/vins_result_no_loop.csv like the offline runner.
 //
 // Threads: the ROS callbacks (ros::spin) only convert and queue; one worker owns the
@@ -41,6 +42,7 @@
 #include "measurement_buffer.h"
 #include "vins/estimator/estimator.h"
 #include "vins/estimator/estimator_params.h"
+#include "vins/estimator/imu_guard.h"
 #include "vins/estimator/imu_propagator.h"
 #include "vins/estimator/measurement_sync.h"
 
@@ -74,11 +76,18 @@ void writeExtrinsic(const std::string& path, const Eigen::Matrix3d& R, const Eig
   fs << "extrinsicRotation" << Rm << "extrinsicTranslation" << tm;
 }
 
+/// The nodes' estimator: real-time solver limit (as the original), pose covariance on.
+est::EstimatorOptions nodeEstimatorOptions() {
+  est::EstimatorOptions o;
+  o.compute_pose_covariance = true;
+  return o;
+}
+
 class EstimatorNode {
  public:
   EstimatorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, const est::EstimatorParams& params)
       : params_(params),
-        estimator_(params),
+        estimator_(params, nodeEstimatorOptions()),
         result_(params.resultNoLoopPath()),
         propagator_(est::gravityWorld(params.g_norm)) {
     if (!result_) throw std::runtime_error(params.resultNoLoopPath() + ": cannot be written");
@@ -87,6 +96,7 @@ class EstimatorNode {
     path_pub_ = pnh.advertise<nav_msgs::Path>("path", 1000);
     camera_pose_pub_ = pnh.advertise<nav_msgs::Odometry>("camera_pose", 1000);
     point_cloud_pub_ = pnh.advertise<sensor_msgs::PointCloud>("point_cloud", 1000);
+    history_cloud_pub_ = pnh.advertise<sensor_msgs::PointCloud>("history_cloud", 1000);
     extrinsic_pub_ = pnh.advertise<nav_msgs::Odometry>("extrinsic", 1000);
     keyframe_pose_pub_ = pnh.advertise<nav_msgs::Odometry>("keyframe_pose", 1000);
     keyframe_point_pub_ = pnh.advertise<sensor_msgs::PointCloud>("keyframe_point", 1000);
@@ -128,14 +138,19 @@ class EstimatorNode {
     const est::SyncStats& sync = sync_.stats();
     // One line a test can parse: the counts of the whole run. Plain stdout: after ros::shutdown()
     // rosconsole no longer prints.
+    const est::ImuGuardCounts& imu = imu_guard_.counts();  // the callbacks have stopped
     std::printf(
         "vins_estimator summary: imu_received=%lld imu_dropped_nonfinite=%lld "
-        "imu_dropped_out_of_order=%lld imu_propagate_published=%lld feature_msgs=%lld "
+        "imu_dropped_out_of_order=%lld imu_dropped_duplicate=%lld imu_dropped_out_of_range=%lld "
+        "imu_held_after_gap=%lld imu_gaps_bridged=%lld imu_gap_resets=%lld imu_clock_resets=%lld "
+        "imu_restarts=%lld imu_propagate_published=%lld feature_msgs=%lld "
         "feature_msgs_dropped=%lld frames_processed=%lld frames_tracked=%lld restarts=%lld "
         "failure_resets=%d frames_before_imu=%lld\n",
-        ll(imu_received_), ll(imu_nonfinite_), ll(imu_out_of_order_), ll(imu_propagated_),
-        ll(feature_msgs_), ll(feature_dropped_), ll(frames_processed_), ll(frames_tracked_),
-        ll(restarts_), estimator_.failureCount(), ll(sync.frames_before_imu));
+        ll(imu_received_), ll(imu.non_finite), ll(imu.out_of_order), ll(imu.duplicate),
+        ll(imu.out_of_range), ll(imu.held_after_gap), ll(imu.gaps_bridged), ll(imu.gap_resets),
+        ll(imu.clock_resets), ll(imu_restarts_), ll(imu_propagated_), ll(feature_msgs_),
+        ll(feature_dropped_), ll(frames_processed_), ll(frames_tracked_), ll(restarts_),
+        estimator_.failureCount(), ll(sync.frames_before_imu));
     std::fflush(stdout);
   }
 
@@ -148,32 +163,41 @@ class EstimatorNode {
   // ---- callbacks (ros::spin thread) ----
 
   void onImu(const sensor_msgs::ImuConstPtr& msg) {
-    const std::optional<est::ImuSample> sample = conv::toImuSample(*msg);
-    if (!sample) {
-      ++imu_nonfinite_;
-      ROS_WARN_THROTTLE(5.0, "vins_estimator: IMU sample dropped: NaN or inf (%lld dropped so far)",
-                        ll(imu_nonfinite_));
-      return;
+    // NaN/inf, saturated, duplicate or out-of-order samples are dropped and counted by the guard
+    // (one line per kind at most every 5 s of data, with the count). After a gap too long to
+    // bridge, or a clock that went back for good, the estimator re-initializes: the restart is
+    // queued before the sample, and imu_propagate stops at once (it would integrate across the
+    // gap) until the new initialization re-seeds it.
+    const est::ImuSample sample = conv::toImuSample(*msg);
+    std::string message;
+    const est::ImuVerdict verdict = imu_guard_.check(sample, &message);
+    if (!message.empty()) {
+      if (verdict == est::ImuVerdict::kRestart) {
+        ROS_ERROR("vins_estimator: %s", message.c_str());
+      } else {
+        ROS_WARN("vins_estimator: %s", message.c_str());
+      }
     }
-    if (sample->t_ns <= last_imu_ns_) {
-      ++imu_out_of_order_;
-      ROS_WARN_THROTTLE(5.0,
-                        "vins_estimator: IMU sample dropped: stamp %.9f not after %.9f "
-                        "(%lld out of order so far)",
-                        1e-9 * static_cast<double>(sample->t_ns),
-                        1e-9 * static_cast<double>(last_imu_ns_), ll(imu_out_of_order_));
-      return;
-    }
-    last_imu_ns_ = sample->t_ns;
+    if (!est::isAccepted(verdict)) return;
     ++imu_received_;
-    buffer_.push(*sample);
+    if (verdict == est::ImuVerdict::kRestart) {
+      ++imu_restarts_;
+      RestartRequest request;
+      request.imu_discontinuity = true;
+      buffer_.push(request);
+      std::lock_guard<std::mutex> lock(propagate_mutex_);
+      ++imu_epoch_;
+      propagator_.clear();
+      recent_imu_.clear();
+    }
+    buffer_.push(sample);
 
     std::optional<est::NavState> state;
     {
       std::lock_guard<std::mutex> lock(propagate_mutex_);
-      recent_imu_.push_back(*sample);
+      recent_imu_.push_back(sample);
       if (recent_imu_.size() > kMaxRecentImu) recent_imu_.pop_front();
-      if (propagator_.initialized()) state = propagator_.propagate(*sample);
+      if (propagator_.initialized()) state = propagator_.propagate(sample);
     }
     if (state) {
       imu_propagate_pub_.publish(
@@ -224,7 +248,7 @@ class EstimatorNode {
         } else if (auto* frame = std::get_if<vins::tracker::FeatureFrame>(&m)) {
           sync_.addFrame(*frame);
         } else {
-          restart();
+          restart(std::get<RestartRequest>(m).imu_discontinuity);
           continue;
         }
         while (std::optional<est::SyncedMeasurement> s = sync_.next(estimator_.td_s())) {
@@ -235,10 +259,17 @@ class EstimatorNode {
     }
   }
 
-  void restart() {
-    sync_.clearFrames();
+  /// @p imu_discontinuity: the IMU guard's kRestart; the synchronizer then also forgets its IMU,
+  /// so that no frame is integrated across the gap.
+  void restart(bool imu_discontinuity = false) {
+    if (imu_discontinuity) {
+      sync_.restart();
+    } else {
+      sync_.clearFrames();
+    }
     estimator_.reset();
     std::lock_guard<std::mutex> lock(propagate_mutex_);
+    if (imu_discontinuity) ++worker_imu_epoch_;
     propagator_.clear();
   }
 
@@ -277,6 +308,8 @@ class EstimatorNode {
     est::NavState seed = state;
     seed.t_ns = s.imu.back().t_ns;
     std::lock_guard<std::mutex> lock(propagate_mutex_);
+    // A state from before an IMU restart the worker has not reached yet: not a seed.
+    if (worker_imu_epoch_ != imu_epoch_) return;
     if (!propagator_.reset(seed, s.imu.back())) {
       ROS_WARN_THROTTLE(5.0, "vins_estimator: newest state not finite: no imu_propagate");
       return;
@@ -290,7 +323,16 @@ class EstimatorNode {
     const Eigen::Quaterniond q_b_c(estimator_.R_b_c());
     const Eigen::Vector3d& p_b_c = estimator_.p_b_c();
 
-    const nav_msgs::Odometry odom = conv::toOdometry(state, stamp, "world", "body");
+    nav_msgs::Odometry odom = conv::toOdometry(state, stamp, "world", "body");
+    const std::optional<est::PoseCovariance>& cov = estimator_.newestPoseCovariance();
+    if (cov && cov->t_ns == t_ns) {
+      // Row-major [x y z, rotation about world X Y Z] (PoseCovariance's order, ROS' layout).
+      for (int r = 0; r < 6; ++r) {
+        for (int c = 0; c < 6; ++c) {
+          odom.pose.covariance[static_cast<std::size_t>(6 * r + c)] = cov->cov(r, c);
+        }
+      }
+    }
     odometry_pub_.publish(odom);
 
     geometry_msgs::PoseStamped pose;
@@ -305,6 +347,10 @@ class EstimatorNode {
     camera_pose_pub_.publish(conv::toOdometry(p_w_c, q_w_c, stamp, "world", "camera"));
     extrinsic_pub_.publish(conv::toOdometry(p_b_c, q_b_c.normalized(), stamp, "world", "camera"));
     point_cloud_pub_.publish(conv::toPointCloud(estimator_.windowPoints(), stamp, "world"));
+    if (!estimator_.marginalizedPoints().empty()) {
+      history_cloud_pub_.publish(
+          conv::toPointCloud(estimator_.marginalizedPoints(), stamp, "world"));
+    }
 
     tf_.sendTransform(conv::toTransform(state.p_w_b, state.q_w_b, stamp, "world", "body"));
     tf_.sendTransform(conv::toTransform(p_b_c, q_b_c.normalized(), stamp, "body", "camera"));
@@ -318,18 +364,10 @@ class EstimatorNode {
     if (estimator_.lastMarginalization() != est::Estimator::Marginalization::kOld) return;
     const int k = params_.window_size - 2;
     if (k < 0 || k > estimator_.frameCount()) return;
-    std::vector<Eigen::Matrix3d> R_w_b;
-    std::vector<Eigen::Vector3d> p_w_b;
-    for (int i = 0; i <= estimator_.frameCount(); ++i) {
-      const est::NavState s = estimator_.windowState(i);
-      R_w_b.push_back(s.q_w_b.toRotationMatrix());
-      p_w_b.push_back(s.p_w_b);
-    }
     const est::NavState key = estimator_.windowState(k);
     const ros::Time stamp = conv::toRosTime(key.t_ns);
     keyframe_pose_pub_.publish(conv::toOdometry(key.p_w_b, key.q_w_b, stamp, "world", "body"));
-    keyframe_point_pub_.publish(conv::toKeyframePoints(
-        estimator_.features(), k, R_w_b, p_w_b, estimator_.R_b_c(), estimator_.p_b_c(), stamp));
+    keyframe_point_pub_.publish(conv::toKeyframePoints(estimator_.keyframePoints(k), stamp));
   }
 
   const est::EstimatorParams params_;
@@ -343,20 +381,21 @@ class EstimatorNode {
   std::mutex propagate_mutex_;
   est::ImuPropagator propagator_;
   std::deque<est::ImuSample> recent_imu_;
+  std::int64_t imu_epoch_ = 0;         ///< IMU restarts seen by the callback
+  std::int64_t worker_imu_epoch_ = 0;  ///< IMU restarts the worker has carried out
   // Callback-owned.
-  std::int64_t last_imu_ns_ = INT64_MIN;
+  est::ImuGuard imu_guard_;
   std::int64_t last_frame_ns_ = INT64_MIN;
 
   MeasurementBuffer buffer_;
   std::thread worker_;
   bool stopped_ = false;
 
-  std::atomic<std::int64_t> imu_received_{0}, imu_nonfinite_{0}, imu_out_of_order_{0},
-      imu_propagated_{0}, feature_msgs_{0}, feature_dropped_{0}, frames_processed_{0},
-      frames_tracked_{0}, restarts_{0};
+  std::atomic<std::int64_t> imu_received_{0}, imu_restarts_{0}, imu_propagated_{0},
+      feature_msgs_{0}, feature_dropped_{0}, frames_processed_{0}, frames_tracked_{0}, restarts_{0};
 
   ros::Publisher imu_propagate_pub_, odometry_pub_, path_pub_, camera_pose_pub_, point_cloud_pub_,
-      extrinsic_pub_, keyframe_pose_pub_, keyframe_point_pub_;
+      history_cloud_pub_, extrinsic_pub_, keyframe_pose_pub_, keyframe_point_pub_;
   ros::Subscriber imu_sub_, feature_sub_, restart_sub_;
 };
 

@@ -14,8 +14,11 @@
 
 namespace vins::estimator::ros_node {
 
-/// @brief A restart of the tracker (/feature_tracker/restart): reset the estimator here, in order.
-struct RestartRequest {};
+/// @brief A restart of the tracker (/feature_tracker/restart), or of the IMU stream (a gap too
+/// long to bridge, a clock reset: ImuGuard's kRestart): reset the estimator here, in order.
+struct RestartRequest {
+  bool imu_discontinuity = false;  ///< the synchronizer forgets its IMU too
+};
 
 /// @brief One input of the worker, kept in arrival order so a restart falls between the right
 /// frames.

@@ -67,6 +67,8 @@ void Estimator::reset() {
   frame_count_ = 0;
   for (Slot& s : slots_) s = Slot{};
   features_.clear();
+  marginalized_points_.clear();
+  pose_covariance_.reset();
   prior_.reset();
   have_imu_ = false;
   last_imu_t_ns_ = 0;
@@ -80,6 +82,7 @@ void Estimator::reset() {
     rotation_calibrator_ = makeRotationCalibrator(params_);
   }
   td_s_ = params_.td_s;
+  pending_init_ = InitializationReport{};
 }
 
 void Estimator::processImu(double dt_s, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr) {
@@ -130,6 +133,8 @@ void Estimator::processFrame(const tracker::FeatureFrame& frame, const std::vect
 
   Slot& newest = slots_[static_cast<std::size_t>(frame_count_)];
   newest.t_ns = frame.t_ns;
+  if (!first_frame_ns_) first_frame_ns_ = frame.t_ns;
+  if (pending_init_.initializing_since_ns == 0) pending_init_.initializing_since_ns = frame.t_ns;
   marginalization_ = features_.addFrame(frame_count_, frame, td_s_) ? Marginalization::kOld
                                                                      : Marginalization::kSecondNew;
   addInitFrame(frame);
@@ -160,6 +165,7 @@ void Estimator::processFrame(const tracker::FeatureFrame& frame, const std::vect
         if (!first_initialized_ns_) first_initialized_ns_ = frame.t_ns;
         init_frames_.clear();
         solveOdometry();
+        finishInitializationReport();
         slideWindow();
         features_.removeFailures();
         rememberNewest();
@@ -218,12 +224,25 @@ FailureReason Estimator::detectFailure() const {
 }
 
 void Estimator::slideWindow() {
+  marginalized_points_.clear();
   if (frame_count_ != window_size_) return;
   const std::size_t n = static_cast<std::size_t>(window_size_);
   if (marginalization_ == Marginalization::kOld) {
     const int64_t t_oldest = slots_[0].t_ns;
     const Eigen::Matrix3d R0 = slots_[0].R;
     const Eigen::Vector3d p0 = slots_[0].p;
+    if (status_ == Status::kTracking) {
+      // Points seen only in the leaving frame and the next one go with it (the original's rule
+      // for its margin cloud). They are the window's worst points: their last observations are
+      // the oldest (0.18 m median off the true wall in the outputs test, 0.04 m for the
+      // keyframe points).
+      for (const FeatureTrack& t : features_.tracks()) {
+        if (t.start_frame == 0 && t.observations.size() <= 2 && t.depth_m > 0.0 &&
+            t.state == FeatureTrack::State::kSolved) {
+          marginalized_points_.push_back(trackPointWorld(t));
+        }
+      }
+    }
     for (std::size_t i = 0; i < n; ++i) std::swap(slots_[i], slots_[i + 1]);
     Slot& last = slots_[n];
     last = slots_[n - 1];
@@ -264,15 +283,32 @@ NavState Estimator::windowState(int i) const {
 
 NavState Estimator::newestState() const { return windowState(window_size_); }
 
+Eigen::Vector3d Estimator::trackPointWorld(const FeatureTrack& track) const {
+  const Slot& s = slots_[static_cast<std::size_t>(track.start_frame)];
+  const Eigen::Vector3d& x = track.observations.front().xyz;
+  return s.R * (R_b_c_ * (x / x.z() * track.depth_m) + p_b_c_) + s.p;
+}
+
 std::vector<Eigen::Vector3d> Estimator::windowPoints() const {
   std::vector<Eigen::Vector3d> out;
   for (const FeatureTrack& t : features_.tracks()) {
     if (!features_.isUsable(t) || t.state != FeatureTrack::State::kSolved || t.depth_m <= 0.0) {
       continue;
     }
-    const Slot& s = slots_[static_cast<std::size_t>(t.start_frame)];
-    const Eigen::Vector3d& x = t.observations.front().xyz;
-    out.push_back(s.R * (R_b_c_ * (x / x.z() * t.depth_m) + p_b_c_) + s.p);
+    out.push_back(trackPointWorld(t));
+  }
+  return out;
+}
+
+std::vector<KeyframePoint> Estimator::keyframePoints(int frame_index) const {
+  std::vector<KeyframePoint> out;
+  if (frame_index < 0 || frame_index > frame_count_) return out;
+  for (const FeatureTrack& t : features_.tracks()) {
+    if (t.state != FeatureTrack::State::kSolved || t.depth_m <= 0.0) continue;
+    if (t.start_frame >= frame_index || t.endFrame() < frame_index) continue;
+    const FeatureObservation& obs =
+        t.observations[static_cast<std::size_t>(frame_index - t.start_frame)];
+    out.push_back({t.id, trackPointWorld(t), obs.xyz, obs.uv_px});
   }
   return out;
 }

@@ -6,6 +6,8 @@
 #include <iostream>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <string>
+#include <utility>
 
 #include "vins/estimator/initialization/extrinsic_rotation.h"
 #include "vins/estimator/initialization/global_sfm.h"
@@ -25,6 +27,59 @@ constexpr double kInitMinParallaxPx = 30.0;
 constexpr int kInitMinPnpPoints = 6;
 
 }  // namespace
+
+const char* initRejectionName(InitRejection reason) {
+  switch (reason) {
+    case InitRejection::kNoParallax:
+      return "no_parallax";
+    case InitRejection::kSfmFailed:
+      return "sfm_failed";
+    case InitRejection::kPnpFailed:
+      return "pnp_failed";
+    case InitRejection::kLowExcitation:
+      return "low_excitation";
+    case InitRejection::kGyroBiasFailed:
+      return "gyro_bias_failed";
+    case InitRejection::kGravityNormMismatch:
+      return "gravity_norm_mismatch";
+    case InitRejection::kNonPositiveScale:
+      return "non_positive_scale";
+    case InitRejection::kAlignmentDegenerate:
+      return "alignment_degenerate";
+    case InitRejection::kMissingKeyframe:
+      return "missing_keyframe";
+    case InitRejection::kScaleUncertain:
+      return "scale_uncertain";
+    case InitRejection::kExternalDeclined:
+      return "external_declined";
+  }
+  return "?";
+}
+
+bool Estimator::rejectInit(InitRejection reason, std::string detail) {
+  InitializationReport& r = pending_init_;
+  ++r.rejection_counts[reason];
+  InitializationReport::Rejection rej;
+  rej.t_ns = slots_[static_cast<std::size_t>(frame_count_)].t_ns;
+  rej.reason = reason;
+  rej.detail = std::move(detail);
+  r.rejections.push_back(std::move(rej));
+  if (r.rejections.size() > InitializationReport::kMaxStoredRejections) {
+    r.rejections.erase(r.rejections.begin());
+  }
+  return false;
+}
+
+void Estimator::finishInitializationReport() {
+  InitializationReport& r = pending_init_;
+  r.index = ++init_count_;
+  r.t_ns = slots_[static_cast<std::size_t>(window_size_)].t_ns;
+  r.first_frame_ns = first_frame_ns_.value_or(r.initializing_since_ns);
+  r.optimized.clear();
+  for (int i = 0; i <= window_size_; ++i) r.optimized.push_back(windowState(i));
+  last_init_ = std::move(r);
+  pending_init_ = InitializationReport{};
+}
 
 std::unique_ptr<ExtrinsicRotationCalibrator> Estimator::makeRotationCalibrator(
     const EstimatorParams& params) {
@@ -55,11 +110,14 @@ void Estimator::addInitFrame(const tracker::FeatureFrame& frame) {
 }
 
 bool Estimator::tryInitialize() {
+  ++pending_init_.tries;
   if (options_.external_initializer) {
     std::vector<int64_t> stamps;
     for (const Slot& s : slots_) stamps.push_back(s.t_ns);
     const std::optional<std::vector<NavState>> states = options_.external_initializer(stamps);
-    if (!states || states->size() != slots_.size()) return false;
+    if (!states || states->size() != slots_.size()) {
+      return rejectInit(InitRejection::kExternalDeclined);
+    }
     for (std::size_t i = 0; i < slots_.size(); ++i) {
       Slot& s = slots_[i];
       const NavState& x = (*states)[i];
@@ -72,6 +130,13 @@ bool Estimator::tryInitialize() {
     }
     features_.clearDepths();
     features_.triangulate(windowRotations(), windowPositions(), R_b_c_, p_b_c_);
+    pending_init_.external = true;
+    pending_init_.bg = slots_.back().bg;
+    pending_init_.R_b_c = R_b_c_;
+    pending_init_.p_b_c = p_b_c_;
+    pending_init_.td_s = td_s_;
+    pending_init_.aligned.clear();
+    for (int i = 0; i <= window_size_; ++i) pending_init_.aligned.push_back(windowState(i));
     return true;
   }
   return initialStructure() && visualInitialAlign();
@@ -92,7 +157,8 @@ bool Estimator::initialStructure() {
       break;
     }
   }
-  if (l < 0) return false;  // not enough parallax yet: keep sliding
+  if (l < 0) return rejectInit(InitRejection::kNoParallax);  // not enough yet: keep sliding
+  pending_init_.sfm_reference_frame = l;
 
   std::vector<SfmFeature> sfm_features;
   for (const FeatureTrack& t : features_.tracks()) {
@@ -107,7 +173,7 @@ bool Estimator::initialStructure() {
   const SfmResult sfm = solveGlobalSfm(n + 1, l, R_l_last, t_l_last, sfm_features);
   if (!sfm.ok) {
     marginalization_ = Marginalization::kOld;
-    return false;
+    return rejectInit(InitRejection::kSfmFailed, sfm.failure);
   }
 
   // Every frame seen while initializing gets a pose: the keyframes from the SfM, the others by
@@ -132,7 +198,10 @@ bool Estimator::initialStructure() {
                           static_cast<float>(it->second.z()));
       image.emplace_back(static_cast<float>(x.x() / x.z()), static_cast<float>(x.y() / x.z()));
     }
-    if (static_cast<int>(object.size()) < kInitMinPnpPoints) return false;
+    if (static_cast<int>(object.size()) < kInitMinPnpPoints) {
+      return rejectInit(InitRejection::kPnpFailed,
+                        std::to_string(object.size()) + " points with a structure");
+    }
     // Initial guess: the pose of the keyframe that follows (l-frame -> camera).
     const Eigen::Matrix3d R_l_c = sfm.q_l_c[key].toRotationMatrix();
     const Eigen::Matrix3d R_c_l = R_l_c.transpose();
@@ -142,7 +211,9 @@ bool Estimator::initialStructure() {
     cv::Rodrigues(R_cv, rvec);
     cv::eigen2cv(t_c_l, tvec);
     const cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
-    if (!cv::solvePnP(object, image, K, cv::Mat(), rvec, tvec, true)) return false;
+    if (!cv::solvePnP(object, image, K, cv::Mat(), rvec, tvec, true)) {
+      return rejectInit(InitRejection::kPnpFailed, "solvePnP failed");
+    }
     cv::Rodrigues(rvec, R_cv);
     Eigen::Matrix3d R_c_l_pnp;
     Eigen::Vector3d t_c_l_pnp;
@@ -159,16 +230,31 @@ bool Estimator::visualInitialAlign() {
   for (const auto& [t_ns, f] : init_frames_) {
     frames.push_back(AlignmentFrame{f.R_c0_b, f.p_c0_c, f.pre.get()});
   }
-  if (imuExcitation(frames) < options_.min_imu_excitation) {
-    std::cerr << "vins_estimator: IMU excitation " << imuExcitation(frames)
+  const double excitation = imuExcitation(frames);
+  if (excitation < options_.min_imu_excitation) {
+    std::cerr << "vins_estimator: IMU excitation " << excitation
               << " m/s^2 too low for the initialization\n";
-    return false;
+    return rejectInit(InitRejection::kLowExcitation, std::to_string(excitation) + " m/s^2");
   }
   Eigen::Vector3d bg;
-  if (!solveGyroscopeBias(frames, &bg)) return false;
+  if (!solveGyroscopeBias(frames, &bg)) return rejectInit(InitRejection::kGyroBiasFailed);
   for (auto& [t_ns, f] : init_frames_) f.pre->repropagate(Eigen::Vector3d::Zero(), bg);
-  const AlignmentResult aligned = linearAlignment(frames, p_b_c_, params_.g_norm);
-  if (!aligned.ok()) return false;
+  const AlignmentResult aligned =
+      linearAlignment(frames, p_b_c_, params_.g_norm, options_.alignment_formulation);
+  if (!aligned.ok()) {
+    InitRejection reason = InitRejection::kAlignmentDegenerate;
+    if (aligned.status == AlignmentStatus::kGravityNormMismatch) {
+      reason = InitRejection::kGravityNormMismatch;
+    } else if (aligned.status == AlignmentStatus::kNonPositiveScale) {
+      reason = InitRejection::kNonPositiveScale;
+    }
+    return rejectInit(reason, aligned.message);
+  }
+  if (options_.max_scale_rel_std > 0.0 && !(aligned.scale_rel_std <= options_.max_scale_rel_std)) {
+    return rejectInit(InitRejection::kScaleUncertain,
+                      "scale " + std::to_string(aligned.scale) + " +- " +
+                          std::to_string(100.0 * aligned.scale_rel_std) + " %");
+  }
 
   // Window states in c0 (metric, body 0 at the origin), then rotated into the world.
   const double s = aligned.scale;
@@ -183,7 +269,10 @@ bool Estimator::visualInitialAlign() {
     }
     ++k;
   }
-  if (R_c0_b.size() != slots_.size()) return false;
+  if (R_c0_b.size() != slots_.size()) {
+    return rejectInit(InitRejection::kMissingKeyframe,
+                      std::to_string(R_c0_b.size()) + " of " + std::to_string(slots_.size()));
+  }
   const Eigen::Matrix3d R_w_c0 = rotationFromGravity(aligned.g_c0, R_c0_b[0]);
   const Eigen::Vector3d p0 = s * p_c0_c[0] - R_c0_b[0] * p_b_c_;
   for (std::size_t i = 0; i < slots_.size(); ++i) {
@@ -197,6 +286,20 @@ bool Estimator::visualInitialAlign() {
   }
   features_.clearDepths();
   features_.triangulate(windowRotations(), windowPositions(), R_b_c_, p_b_c_);
+
+  InitializationReport& report = pending_init_;
+  report.scale = s;
+  report.scale_linear = aligned.scale_linear;
+  report.gravity_norm_linear = aligned.g_c0_linear.norm();
+  report.imu_excitation = excitation;
+  report.scale_rel_std = aligned.scale_rel_std;
+  report.bg = bg;
+  report.R_b_c = R_b_c_;
+  report.p_b_c = p_b_c_;
+  report.td_s = td_s_;
+  report.alignment_frames = static_cast<int>(frames.size());
+  report.aligned.clear();
+  for (int i = 0; i <= window_size_; ++i) report.aligned.push_back(windowState(i));
   return true;
 }
 

@@ -23,6 +23,13 @@ void MeasurementSynchronizer::addImu(const ImuSample& sample) {
   imu_.push_back(sample);
 }
 
+void MeasurementSynchronizer::restart() {
+  imu_.clear();
+  frames_.clear();
+  boundary_.reset();
+  last_imu_t_ns_ = INT64_MIN;
+}
+
 void MeasurementSynchronizer::addFrame(const tracker::FeatureFrame& frame) {
   frames_.push_back(frame);
 }

@@ -2,6 +2,7 @@
 // marginalization that turns the dropped states into a prior (eqs 61-64 of seed 000).
 #include <ceres/ceres.h>
 
+#include <Eigen/Cholesky>
 #include <chrono>
 #include <cmath>
 #include <unordered_map>
@@ -187,12 +188,115 @@ void Estimator::optimize() {
   options.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
+  Eigen::Matrix<double, 6, 6> cov_solver;
+  const bool have_cov =
+      options_.compute_pose_covariance && solvedPoseCovariance(&problem, &cov_solver);
+  const Eigen::Matrix3d R_newest_solver =
+      rotationOf(para_pose_[static_cast<std::size_t>(window_size_)].data());
   fromParameterBlocks();
   timings_.optimization_ms = msSince(t0);
+  pose_covariance_.reset();
+  if (have_cov) {
+    // Into the re-anchored world: positions turn with the yaw re-anchoring D, body-frame
+    // rotation perturbations become world-frame ones through the newest rotation.
+    const Slot& newest = slots_[static_cast<std::size_t>(window_size_)];
+    const Eigen::Matrix3d D = newest.R * R_newest_solver.transpose();
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+    A.topLeftCorner<3, 3>() = D;
+    A.bottomRightCorner<3, 3>() = newest.R;
+    PoseCovariance pc;
+    pc.t_ns = newest.t_ns;
+    pc.oldest_t_ns = slots_[0].t_ns;
+    pc.R_w_b_oldest = slots_[0].R;
+    pc.p_w_b_oldest = slots_[0].p;
+    pc.cov = A * cov_solver * A.transpose();
+    pc.cov = 0.5 * (pc.cov + pc.cov.transpose()).eval();
+    pose_covariance_ = pc;
+  }
 
   const auto tm = std::chrono::steady_clock::now();
   marginalize();
   timings_.marginalization_ms = msSince(tm);
+}
+
+bool Estimator::solvedPoseCovariance(ceres::Problem* problem,
+                                     Eigen::Matrix<double, 6, 6>* cov) const {
+  // Columns: the free state blocks first, then the inverse depths (scalars that share no
+  // residual: their part of the Hessian is diagonal and is eliminated in closed form).
+  std::vector<double*> all;
+  problem->GetParameterBlocks(&all);
+  const double* depth_begin = para_inv_depth_.data();
+  const double* depth_end = depth_begin + para_inv_depth_.size();
+  std::vector<double*> states, depths;
+  for (double* b : all) {
+    if (problem->IsParameterBlockConstant(b)) continue;
+    ((b >= depth_begin && b < depth_end) ? depths : states).push_back(b);
+  }
+  std::unordered_map<const double*, int> col;
+  int nx = 0;
+  for (double* b : states) {
+    col[b] = nx;
+    nx += problem->ParameterBlockTangentSize(b);
+  }
+  const int nd = static_cast<int>(depths.size());
+  const double* pose0 = para_pose_[0].data();
+  const double* newest = para_pose_[static_cast<std::size_t>(window_size_)].data();
+  if (col.count(pose0) == 0 || col.count(newest) == 0) return false;
+
+  ceres::Problem::EvaluateOptions eval;
+  eval.parameter_blocks = states;
+  eval.parameter_blocks.insert(eval.parameter_blocks.end(), depths.begin(), depths.end());
+  eval.apply_loss_function = true;
+  ceres::CRSMatrix J;
+  if (!problem->Evaluate(eval, nullptr, nullptr, nullptr, &J)) return false;
+
+  // H = J^T J row by row: states x states dense, states x depths dense, depths diagonal.
+  Eigen::MatrixXd H_xx = Eigen::MatrixXd::Zero(nx, nx);
+  Eigen::MatrixXd H_xd = Eigen::MatrixXd::Zero(nx, nd);
+  Eigen::VectorXd H_dd = Eigen::VectorXd::Zero(nd);
+  for (int r = 0; r < J.num_rows; ++r) {
+    const int begin = J.rows[static_cast<std::size_t>(r)];
+    const int end = J.rows[static_cast<std::size_t>(r) + 1];
+    for (int a = begin; a < end; ++a) {
+      const int ca = J.cols[static_cast<std::size_t>(a)];
+      const double va = J.values[static_cast<std::size_t>(a)];
+      if (ca >= nx) {
+        H_dd[ca - nx] += va * va;
+        continue;
+      }
+      for (int b = begin; b < end; ++b) {
+        const int cb = J.cols[static_cast<std::size_t>(b)];
+        const double vb = J.values[static_cast<std::size_t>(b)];
+        if (cb < nx) {
+          if (cb >= ca) H_xx(ca, cb) += va * vb;
+        } else {
+          H_xd(ca, cb - nx) += va * vb;
+        }
+      }
+    }
+  }
+  H_xx.triangularView<Eigen::StrictlyLower>() = H_xx.transpose().eval();
+  // Schur complement onto the states (depths with no information are left out).
+  Eigen::VectorXd d_inv(nd);
+  for (int k = 0; k < nd; ++k) d_inv[k] = H_dd[k] > 1e-12 ? 1.0 / H_dd[k] : 0.0;
+  Eigen::MatrixXd S = H_xx;
+  S.noalias() -= H_xd * d_inv.asDiagonal() * H_xd.transpose();
+  // Gauge: the oldest frame's position and its yaw (rotation about world z, in its body tangent
+  // R_0^T e_z) held by a stiff prior.
+  constexpr double kGaugeStiffness = 1e10;
+  const int c0 = col.at(pose0);
+  for (int k = 0; k < 3; ++k) S(c0 + k, c0 + k) += kGaugeStiffness;
+  const Eigen::Vector3d yaw_axis = rotationOf(pose0).transpose() * Eigen::Vector3d::UnitZ();
+  S.block<3, 3>(c0 + 3, c0 + 3) += kGaugeStiffness * yaw_axis * yaw_axis.transpose();
+
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return false;
+  const int cn = col.at(newest);
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(nx, 6);
+  E.block<6, 6>(cn, 0).setIdentity();
+  const Eigen::MatrixXd X = ldlt.solve(E);
+  *cov = X.block<6, 6>(cn, 0);
+  return cov->allFinite();
 }
 
 void Estimator::marginalize() {

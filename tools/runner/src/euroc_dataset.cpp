@@ -1,7 +1,6 @@
 #include "vins/runner/euroc_dataset.h"
 
-#include <algorithm>
-#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -36,15 +35,14 @@ bool parseInt64(const std::string& s, int64_t* out) {
   return pos == s.size();
 }
 
+/// Parses a number, "nan" and "inf" included: a non-finite IMU value is the ImuGuard's to drop
+/// and count, like in the node.
+/// strtod: an overflow gives +-HUGE_VAL (inf), an underflow a tiny value, neither an error.
 bool parseDouble(const std::string& s, double* out) {
   if (s.empty()) return false;
-  std::size_t pos = 0;
-  try {
-    *out = std::stod(s, &pos);
-  } catch (const std::exception&) {
-    return false;
-  }
-  return pos == s.size() && std::isfinite(*out);
+  char* end = nullptr;
+  *out = std::strtod(s.c_str(), &end);
+  return end == s.c_str() + s.size();
 }
 
 }  // namespace
@@ -70,8 +68,6 @@ EurocDataset EurocDataset::load(const std::string& folder) {
     d.images.push_back({t, (mav0 / "cam0" / "data" / f[1]).string()});
   }
   if (d.images.empty()) throw std::runtime_error(cam_csv.string() + ": no image rows");
-  std::stable_sort(d.images.begin(), d.images.end(),
-                   [](const ImageEntry& a, const ImageEntry& b) { return a.t_ns < b.t_ns; });
 
   std::ifstream imu(imu_csv);
   if (!imu) throw std::runtime_error(imu_csv.string() + ": cannot be read");

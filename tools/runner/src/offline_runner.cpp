@@ -3,23 +3,32 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <deque>
+#include <memory>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <iterator>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <unistd.h>
+#include <utility>
 #include <vector>
 
 #include "vins/camera_models/camera.h"
 #include "vins/common/config_reader.h"
+#include "vins/common/rate_limited_log.h"
 #include "vins/estimator/estimator.h"
 #include "vins/estimator/measurement_sync.h"
 #include "vins/feature_tracker/feature_tracker.h"
+#include "vins/pose_graph/loop_closure.h"
+#include "vins/pose_graph/pose_graph_params.h"
+#include "vins/pose_graph/vocabulary.h"
 #include "vins/runner/euroc_dataset.h"
+#include "vins/runner/initialization_json.h"
 
 namespace vins::runner {
 
@@ -40,6 +49,24 @@ TimingStat stat(std::vector<double> v) {
   return s;
 }
 
+/// The vocabulary: --vocabulary, else the source tree's, else the installed one.
+std::string vocabularyPath(const RunnerOptions& options) {
+  if (!options.vocabulary_path.empty()) return options.vocabulary_path;
+  for (const char* candidate : {VINS_RUNNER_SOURCE_VOCABULARY, VINS_RUNNER_INSTALLED_VOCABULARY}) {
+    if (fs::exists(candidate)) return candidate;
+  }
+  throw std::runtime_error(std::string("loop_closure is 1 but no vocabulary was found (looked for ") +
+                           VINS_RUNNER_SOURCE_VOCABULARY + " and " +
+                           VINS_RUNNER_INSTALLED_VOCABULARY + "): pass --vocabulary FILE");
+}
+
+Eigen::Isometry3d isometry(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = q.normalized().toRotationMatrix();
+  T.translation() = p;
+  return T;
+}
+
 double cpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 /// VINS-Mono's vins_result_no_loop.csv row, with an exact integer stamp.
@@ -48,6 +75,24 @@ void writeResultRow(std::ostream& out, const estimator::NavState& s, int64_t t_n
       << "," << s.p_w_b.z() << "," << s.q_w_b.w() << "," << s.q_w_b.x() << "," << s.q_w_b.y()
       << "," << s.q_w_b.z() << "," << s.v_w.x() << "," << s.v_w.y() << "," << s.v_w.z() << ",\n";
   out.unsetf(std::ios::fixed);
+}
+
+/// pose_covariance.csv row: newest stamp, reference (oldest window frame) stamp, reference pose
+/// p, q (w x y z), newest pose p, q, then the 36 entries of the covariance, row-major.
+void writeCovarianceRow(std::ostream& out, const estimator::PoseCovariance& c,
+                        const estimator::NavState& newest) {
+  const Eigen::Quaterniond q0(c.R_w_b_oldest);
+  out << c.t_ns << "," << c.oldest_t_ns << std::setprecision(12);
+  for (const double v : {c.p_w_b_oldest.x(), c.p_w_b_oldest.y(), c.p_w_b_oldest.z(), q0.w(),
+                         q0.x(), q0.y(), q0.z(), newest.p_w_b.x(), newest.p_w_b.y(),
+                         newest.p_w_b.z(), newest.q_w_b.w(), newest.q_w_b.x(), newest.q_w_b.y(),
+                         newest.q_w_b.z()}) {
+    out << "," << v;
+  }
+  for (int r = 0; r < 6; ++r) {
+    for (int k = 0; k < 6; ++k) out << "," << c.cov(r, k);
+  }
+  out << "\n";
 }
 
 void writeExtrinsic(const std::string& path, const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
@@ -83,47 +128,86 @@ RunSummary runOffline(const RunnerOptions& options) {
   const EurocDataset data = EurocDataset::load(options.dataset_path);
   tracker::FeatureTracker tracker(tracker_params, camera);
   estimator::EstimatorOptions est_options;
-  est_options.use_solver_time_limit = false;  // deterministic: iterations only, not wall time
+  // Deterministic by default: iterations only, not wall time.
+  est_options.use_solver_time_limit = options.solver_time_limit;
+  est_options.compute_pose_covariance = options.pose_covariance;
   estimator::Estimator estimator(est_params, est_options);
   estimator::MeasurementSynchronizer sync;
+
+  // Loop closure as the pose_graph node does it, in this thread (deterministic): keyframes from
+  // the estimator's window, loop detection, a 4-DOF optimization after each loop.
+  pose_graph::PoseGraphParams pg_params = pose_graph::PoseGraphParams::fromConfig(reader);
+  pg_params.output_path = est_params.output_path;
+  std::unique_ptr<pose_graph::LoopClosure> loop;
+  if (pg_params.loop_closure) {
+    auto vocabulary =
+        std::make_shared<const pose_graph::Vocabulary>(pose_graph::Vocabulary::load(vocabularyPath(options)));
+    loop = std::make_unique<pose_graph::LoopClosure>(
+        vocabulary, camera, isometry(Eigen::Quaterniond(est_params.R_b_c), est_params.p_b_c),
+        pose_graph::LoopClosureParams::fromPoseGraphParams(pg_params));
+  }
+  std::deque<std::pair<int64_t, cv::Mat>> recent_images;  // for the keyframes' descriptors
+  bool was_tracking = false, tracked_before = false;
+  std::vector<double> t_loop;
 
   RunSummary summary;
   summary.result_path = est_params.resultNoLoopPath();
   summary.skipped_imu_rows = data.skipped_imu_rows;
   std::ofstream result(summary.result_path);
   if (!result) throw std::runtime_error(summary.result_path + ": cannot be written");
+  std::ofstream covariance;
+  if (options.pose_covariance) {
+    const std::string path = (fs::path(est_params.output_path) / "pose_covariance.csv").string();
+    covariance.open(path);
+    if (!covariance) throw std::runtime_error(path + ": cannot be written");
+  }
 
   std::vector<double> t_tracker, t_pre, t_opt, t_marg, t_init;
+  std::vector<estimator::InitializationReport> init_reports;
   std::size_t imu_next = 0;
   const int64_t t_first = data.images.front().t_ns;
   const bool tty = options.progress && isatty(STDERR_FILENO);
-  for (std::size_t k = 0; k < data.images.size(); ++k) {
-    const ImageEntry& entry = data.images[k];
-    const cv::Mat image = cv::imread(entry.path, cv::IMREAD_GRAYSCALE);
-    ++summary.images;
-    if (image.empty()) {
-      ++summary.unreadable_images;
-      continue;
+  // As the estimator node publishes keyframe_pose / keyframe_point: when the oldest frame was
+  // marginalized, window frame window_size - 2 becomes a pose-graph keyframe.
+  const auto feedLoopClosure = [&]() {
+    const bool tracking = estimator.tracking();
+    if (tracking && !was_tracking && tracked_before) loop->newSequence();  // re-initialized
+    was_tracking = tracking;
+    if (!tracking) return;
+    tracked_before = true;
+    const int k = est_params.window_size - 2;
+    if (estimator.lastMarginalization() != estimator::Estimator::Marginalization::kOld || k < 0 ||
+        k > estimator.frameCount()) {
+      return;
     }
+    const estimator::NavState key = estimator.windowState(k);
+    const auto image = std::find_if(recent_images.begin(), recent_images.end(),
+                                    [&](const auto& e) { return e.first == key.t_ns; });
+    if (image == recent_images.end()) return;
     const auto t0 = std::chrono::steady_clock::now();
-    const tracker::FeatureFrame frame = tracker.processImage(entry.t_ns, image);
-    t_tracker.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    if (frame.restart) {
-      ++summary.restarts;
-      sync.clearFrames();
-      estimator.reset();
+    pose_graph::KeyframeInput input;
+    input.t_ns = key.t_ns;
+    input.T_w_b = isometry(key.q_w_b, key.p_w_b);
+    input.image = image->second;
+    for (const estimator::KeyframePoint& p : estimator.keyframePoints(k)) {
+      input.points.push_back({p.uv_px, p.xyz.head<2>(), p.p_w, static_cast<int>(p.id)});
     }
-    if (frame.publish) sync.addFrame(frame);
-    // Feed the IMU up to a little past the frame's state time (td may be estimated).
-    const int64_t horizon = entry.t_ns + static_cast<int64_t>(std::llround((estimator.td_s() + 0.05) * 1e9));
-    while (imu_next < data.imu.size() && data.imu[imu_next].t_ns <= horizon) sync.addImu(data.imu[imu_next++]);
-    const bool last_image = k + 1 == data.images.size();
-    if (last_image) {
-      while (imu_next < data.imu.size()) sync.addImu(data.imu[imu_next++]);
+    if (est_params.extrinsic_mode != estimator::ExtrinsicMode::kFixed) {
+      loop->setBodyCamera(isometry(Eigen::Quaterniond(estimator.R_b_c()), estimator.p_b_c()));
     }
+    loop->addKeyframe(input);
+    if (loop->needsOptimization()) loop->optimize();
+    t_loop.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  };
+  // Every frame whose IMU is complete goes to the estimator.
+  const auto processReady = [&]() {
     while (auto m = sync.next(estimator.td_s())) {
       estimator.processFrame(m->frame, m->imu);
       ++summary.frames;
+      if (estimator.initializationCount() > static_cast<int>(init_reports.size())) {
+        init_reports.push_back(*estimator.lastInitialization());
+      }
       const estimator::FrameTimings& ft = estimator.timings();
       t_pre.push_back(ft.preintegration_ms);
       if (ft.initialization_ms > 0.0) t_init.push_back(ft.initialization_ms);
@@ -132,8 +216,89 @@ RunSummary runOffline(const RunnerOptions& options) {
         t_marg.push_back(ft.marginalization_ms);
         writeResultRow(result, estimator.newestState(), m->frame.t_ns);
         ++summary.tracked_frames;
+        const std::optional<estimator::PoseCovariance>& cov = estimator.newestPoseCovariance();
+        if (covariance.is_open() && cov && cov->t_ns == m->frame.t_ns) {
+          writeCovarianceRow(covariance, *cov, estimator.newestState());
+        }
+      }
+      if (loop) feedLoopClosure();
+    }
+  };
+  // Bad input is dropped and counted by the guards (the nodes use the same ones); their lines go
+  // to stderr, rate-limited by data time.
+  const auto note = [&](const std::string& message) {
+    if (message.empty()) return;
+    std::fprintf(stderr, "%svins_run: %s\n", tty ? "\r\033[K" : "", message.c_str());
+  };
+  estimator::ImuGuard imu_guard;
+  tracker::ImageGuard image_guard(tracker::ImageGuardOptions::forCamera(*camera));
+  RateLimitedCounter log_missing, log_unreadable;
+  // A long IMU gap or a clock reset (kRestart): the frames that can be processed with the IMU so
+  // far are, the rest of the window is dropped, and the estimator initializes again after it.
+  const auto feedImu = [&](const estimator::ImuSample& sample) {
+    std::string message;
+    const estimator::ImuVerdict verdict = imu_guard.check(sample, &message);
+    note(message);
+    if (!estimator::isAccepted(verdict)) return;
+    if (verdict == estimator::ImuVerdict::kRestart) {
+      processReady();
+      summary.input.frames_in_imu_gap += static_cast<int64_t>(sync.pendingFrames());
+      sync.restart();
+      estimator.reset();
+      ++summary.input.imu_restarts;
+    }
+    sync.addImu(sample);
+  };
+  for (std::size_t k = 0; k < data.images.size(); ++k) {
+    const ImageEntry& entry = data.images[k];
+    ++summary.images;
+    std::string message;
+    cv::Mat image;
+    if (!fs::exists(entry.path)) {
+      ++summary.input.image_missing;
+      if (log_missing.tick(entry.t_ns)) {
+        message = "image " + entry.path + " does not exist: skipped (" +
+                  std::to_string(log_missing.count()) + " so far)";
+      }
+    } else {
+      image = cv::imread(entry.path, cv::IMREAD_GRAYSCALE);
+      if (image.empty()) {
+        ++summary.input.image_unreadable;
+        if (log_unreadable.tick(entry.t_ns)) {
+          message = "image " + entry.path + " cannot be decoded: skipped (" +
+                    std::to_string(log_unreadable.count()) + " so far)";
+        }
       }
     }
+    if (!image.empty() && tracker::isAccepted(image_guard.check(entry.t_ns, image, &message))) {
+      if (loop) {
+        recent_images.emplace_back(entry.t_ns, image);
+        // The keyframe is two window frames back: a few dozen images cover it at any rate.
+        while (recent_images.size() > 4 * static_cast<std::size_t>(est_params.window_size + 2)) {
+          recent_images.pop_front();
+        }
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      const tracker::FeatureFrame frame = tracker.processImage(entry.t_ns, image);
+      t_tracker.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      if (frame.restart) {
+        ++summary.restarts;
+        sync.clearFrames();
+        estimator.reset();
+      }
+      if (frame.publish) sync.addFrame(frame);
+    }
+    note(message);
+    // Feed the IMU up to a little past the frame's state time (td may be estimated).
+    const int64_t horizon = entry.t_ns + static_cast<int64_t>(std::llround((estimator.td_s() + 0.05) * 1e9));
+    while (imu_next < data.imu.size() && data.imu[imu_next].t_ns <= horizon) {
+      feedImu(data.imu[imu_next++]);
+    }
+    const bool last_image = k + 1 == data.images.size();
+    if (last_image) {
+      while (imu_next < data.imu.size()) feedImu(data.imu[imu_next++]);
+    }
+    processReady();
     if (tty && (k % 10 == 0 || last_image)) {
       progressBar(static_cast<double>(k + 1) / static_cast<double>(data.images.size()),
                   1e-9 * static_cast<double>(entry.t_ns - t_first));
@@ -150,19 +315,33 @@ RunSummary runOffline(const RunnerOptions& options) {
   summary.td_s = estimator.td_s();
   summary.R_b_c = estimator.R_b_c();
   summary.p_b_c = estimator.p_b_c();
-  summary.imu_out_of_order = sync.stats().imu_out_of_order;
+  summary.input.imu = imu_guard.counts();
+  summary.input.image = image_guard.counts();
+  summary.input.imu_malformed_rows = data.skipped_imu_rows;
+  summary.input.image_malformed_rows = data.skipped_image_rows;
+  summary.unreadable_images = summary.input.image_missing + summary.input.image_unreadable;
+  summary.imu_out_of_order = sync.stats().imu_out_of_order + imu_guard.counts().out_of_order +
+                             imu_guard.counts().duplicate;
   summary.frames_before_imu = sync.stats().frames_before_imu;
   summary.tracker = stat(t_tracker);
   summary.preintegration = stat(t_pre);
   summary.optimization = stat(t_opt);
   summary.marginalization = stat(t_marg);
   summary.initialization = stat(t_init);
+  if (loop) {
+    summary.loop_closure = stat(t_loop);
+    summary.loops = loop->stats().loops;
+    summary.loop_keyframes = loop->stats().added;
+    loop->writeResultCsv(pg_params.resultLoopPath());
+  }
   if (est_params.extrinsic_mode != estimator::ExtrinsicMode::kFixed) {
     writeExtrinsic(est_params.extrinsicResultPath(), summary.R_b_c, summary.p_b_c);
   }
   summary.cpu_s = cpuSeconds() - cpu0;
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   std::ofstream(fs::path(est_params.output_path) / "summary.json") << summaryJson(summary);
+  std::ofstream(fs::path(est_params.output_path) / "initialization.json")
+      << initializationJson(init_reports);
   return summary;
 }
 
@@ -188,12 +367,44 @@ std::string summaryJson(const RunSummary& s) {
     << ",\n  \"skipped_imu_rows\": " << s.skipped_imu_rows
     << ",\n  \"unreadable_images\": " << s.unreadable_images
     << ",\n  \"imu_out_of_order\": " << s.imu_out_of_order
-    << ",\n  \"frames_before_imu\": " << s.frames_before_imu << ",\n  \"timing\": {\n";
+    << ",\n  \"frames_before_imu\": " << s.frames_before_imu << ",\n";
+  const InputFaults& in = s.input;
+  const std::pair<const char*, int64_t> dropped[] = {
+      {"imu_malformed_rows", in.imu_malformed_rows},
+      {"imu_non_finite", in.imu.non_finite},
+      {"imu_out_of_range", in.imu.out_of_range},
+      {"imu_duplicate", in.imu.duplicate},
+      {"imu_out_of_order", in.imu.out_of_order},
+      {"imu_held_after_gap", in.imu.held_after_gap},
+      {"image_malformed_rows", in.image_malformed_rows},
+      {"image_missing", in.image_missing},
+      {"image_unreadable", in.image_unreadable},
+      {"image_empty", in.image.empty},
+      {"image_wrong_type", in.image.wrong_type},
+      {"image_wrong_size", in.image.wrong_size},
+      {"image_duplicate_stamp", in.image.duplicate_stamp},
+      {"image_out_of_order", in.image.out_of_order},
+      {"image_uniform", in.image.uniform},
+      {"image_frozen", in.image.frozen},
+      {"frames_before_imu", s.frames_before_imu},
+      {"frames_in_imu_gap", in.frames_in_imu_gap},
+  };
+  o << "  \"dropped\": {";
+  for (std::size_t i = 0; i < std::size(dropped); ++i) {
+    o << (i == 0 ? "" : ", ") << "\"" << dropped[i].first << "\": " << dropped[i].second;
+  }
+  o << "},\n  \"imu_gaps\": {\"bridged\": " << in.imu.gaps_bridged
+    << ", \"longest_bridged_s\": " << in.imu.longest_bridged_gap_s
+    << ", \"resets\": " << in.imu.gap_resets << ", \"clock_resets\": " << in.imu.clock_resets
+    << ", \"stamp_jumps\": " << in.imu.stamp_jumps << "},\n  \"imu_restarts\": " << in.imu_restarts
+    << ",\n  \"image_clock_resets\": " << in.image.clock_resets << ",\n  \"loop_keyframes\": "
+    << s.loop_keyframes << ",\n  \"loops\": " << s.loops << ",\n  \"timing\": {\n";
   timing("tracker", s.tracker);
   timing("preintegration", s.preintegration);
   timing("initialization", s.initialization);
   timing("optimization", s.optimization);
-  timing("marginalization", s.marginalization, true);
+  timing("marginalization", s.marginalization);
+  timing("loop_closure", s.loop_closure, true);
   o << "  }\n}\n";
   return o.str();
 }

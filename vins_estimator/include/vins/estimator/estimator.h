@@ -24,9 +24,14 @@
 #include "vins/estimator/feature_manager.h"
 #include "vins/estimator/imu_propagator.h"
 #include "vins/estimator/imu_types.h"
+#include "vins/estimator/initialization/visual_inertial_alignment.h"
 #include "vins/estimator/marginalization.h"
 #include "vins/estimator/preintegration.h"
 #include "vins/feature_tracker/feature_frame.h"
+
+namespace ceres {
+class Problem;
+}  // namespace ceres
 
 namespace vins::estimator {
 
@@ -55,6 +60,59 @@ struct FailureThresholds {
   double max_rotation_deg = 50.0;     ///< rotation of the newest frame between two solves
 };
 
+/// @brief Why one initialization try was rejected.
+enum class InitRejection {
+  kNoParallax,           ///< no keyframe with enough correspondences, parallax and relative pose
+  kSfmFailed,            ///< the global SfM (triangulation, PnP of keyframes, BA) failed
+  kPnpFailed,            ///< a frame between keyframes could not be located by PnP
+  kLowExcitation,        ///< IMU excitation below EstimatorOptions::min_imu_excitation
+  kGyroBiasFailed,       ///< the gyroscope-bias system is degenerate
+  kGravityNormMismatch,  ///< linear |g| too far from g_norm
+  kNonPositiveScale,     ///< scale <= 0
+  kAlignmentDegenerate,  ///< too few frames or a non-finite alignment
+  kMissingKeyframe,      ///< a window keyframe is missing among the initialization frames
+  kScaleUncertain,       ///< the scale's relative std above EstimatorOptions::max_scale_rel_std
+  kExternalDeclined,     ///< EstimatorOptions::external_initializer returned nullopt
+};
+const char* initRejectionName(InitRejection reason);
+
+/// @brief What the estimator knew when an initialization succeeded (issue #6): the window right
+/// after the visual-inertial alignment and again after the first optimization, the alignment's
+/// scale and gyroscope bias, and why the tries before it were rejected. Stamps are image stamps;
+/// a state's IMU time is t_ns + td_s.
+struct InitializationReport {
+  struct Rejection {
+    int64_t t_ns = 0;  ///< image stamp of the newest frame of the rejected try
+    InitRejection reason = InitRejection::kNoParallax;
+    std::string detail;
+  };
+  /// At most this many rejections are kept in `rejections` (the latest); the counts are complete.
+  static constexpr std::size_t kMaxStoredRejections = 64;
+
+  int index = 0;                      ///< 1: first initialization, 2: after the first reset, ...
+  int64_t t_ns = 0;                   ///< newest frame of the successful try
+  int64_t initializing_since_ns = 0;  ///< first frame after the last reset (or the start)
+  int64_t first_frame_ns = 0;         ///< first frame the estimator ever processed
+  bool external = false;              ///< by EstimatorOptions::external_initializer
+  int tries = 0;                      ///< tries since the last reset, the successful one included
+  std::map<InitRejection, int> rejection_counts;
+  std::vector<Rejection> rejections;  ///< oldest first
+  double scale = 0.0;                 ///< metric / SfM units, after the gravity refinement
+  double scale_linear = 0.0;          ///< of the unconstrained linear solution
+  double gravity_norm_linear = 0.0;   ///< |g_c0| of the linear solution [m/s^2]
+  double imu_excitation = 0.0;        ///< [m/s^2], see imuExcitation()
+  double scale_rel_std = 0.0;         ///< AlignmentResult::scale_rel_std
+  Eigen::Vector3d bg = Eigen::Vector3d::Zero();  ///< gyroscope bias of the alignment [rad/s]
+  int sfm_reference_frame = -1;                  ///< window slot l of the SfM
+  int alignment_frames = 0;  ///< frames of the alignment (keyframes and the others)
+  /// Extrinsic and time offset the alignment used (the first optimization may refine them).
+  Eigen::Matrix3d R_b_c = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_b_c = Eigen::Vector3d::Zero();
+  double td_s = 0.0;
+  std::vector<NavState> aligned;    ///< window after the alignment, before any optimization
+  std::vector<NavState> optimized;  ///< the same window after the first optimization
+};
+
 /// @brief Options of the estimator beyond the config file.
 struct EstimatorOptions {
   FailureThresholds failure;
@@ -64,6 +122,14 @@ struct EstimatorOptions {
   /// per interval) is below this [m/s^2]: the check the original computes with a never-reset
   /// accumulator and then leaves commented out.
   double min_imu_excitation = 0.25;
+  /// The alignment is refused when the relative standard deviation of its scale
+  /// (AlignmentResult::scale_rel_std) exceeds this; 0 disables the check.
+  double max_scale_rel_std = 0.0;
+  /// Formulation of the linear alignment (see ScaleFormulation). kInverseScale removes the
+  /// original's bias towards small scales (issue #6: on generated features, 1 s windows at
+  /// 0.1-0.5 px, scale errors of -3 % to -66 % became -1 % to -19 %); on the rendered sequences
+  /// both give the same tracking. The default stays the original's.
+  ScaleFormulation alignment_formulation = ScaleFormulation::kScale;
   /// Ceres' time limit is max_solver_time * this when the oldest frame is marginalized (the
   /// original: 4/5, leaving time for the marginalization).
   double margin_old_time_fraction = 0.8;
@@ -72,6 +138,9 @@ struct EstimatorOptions {
   /// max_num_iterations bounds a solve, so the result does not depend on the machine's load:
   /// the offline runner's setting (same input, same output).
   bool use_solver_time_limit = true;
+  /// After each window solve, the covariance of the newest pose (newestPoseCovariance()): about
+  /// 1-2 ms per frame; the nodes publish it with the odometry.
+  bool compute_pose_covariance = false;
   /// When set, called with the stamps of the full window instead of the visual-inertial
   /// initialization; returning the window's states (oldest first) starts tracking from them
   /// (tests, or an external initialization), nullopt keeps initializing.
@@ -80,6 +149,30 @@ struct EstimatorOptions {
 };
 
 /// @brief Timings of the last processed frame [ms].
+/// @brief A solved feature as seen from one window frame (the pose graph's keyframe input).
+struct KeyframePoint {
+  int64_t id = 0;
+  Eigen::Vector3d p_w = Eigen::Vector3d::Zero();    ///< world point [m]
+  Eigen::Vector3d xyz = Eigen::Vector3d::UnitZ();   ///< normalized observation (x, y, 1) there
+  Eigen::Vector2d uv_px = Eigen::Vector2d::Zero();  ///< pixel observation there
+};
+
+/// @brief Covariance of the newest pose from the window's information (the Gauss-Newton Hessian
+/// of the solved window, its prior included, inverse depths eliminated), with the window's
+/// unobservable directions held by fixing the oldest window frame's position and yaw: the
+/// uncertainty of the newest pose relative to where the window starts, as a flight controller
+/// fusing local odometry needs it (not the unbounded drift since the start).
+/// Order [p_w (3) m, theta_w (3) rad]: R_w_b_true = Exp(theta_w) R_w_b_estimated (small rotation
+/// about the world axes), p_w_b_true = p_w_b_estimated + p_w; ROS' pose covariance layout.
+struct PoseCovariance {
+  int64_t t_ns = 0;         ///< the newest frame
+  int64_t oldest_t_ns = 0;  ///< the window frame whose position and yaw are the reference
+  /// That frame's pose at the solve (it may leave the window right after).
+  Eigen::Matrix3d R_w_b_oldest = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_w_b_oldest = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
+};
+
 struct FrameTimings {
   double preintegration_ms = 0.0;
   double initialization_ms = 0.0;
@@ -120,9 +213,24 @@ class Estimator {
   int failureCount() const { return failure_count_; }
   /// @brief Data time [ns] of the first successful initialization (nullopt if none yet).
   std::optional<int64_t> firstInitializedNs() const { return first_initialized_ns_; }
+  /// @brief The report of the latest successful initialization (nullopt if none yet).
+  const std::optional<InitializationReport>& lastInitialization() const { return last_init_; }
+  /// @brief Successful initializations so far (lastInitialization()->index of the latest).
+  int initializationCount() const { return init_count_; }
   const FrameTimings& timings() const { return timings_; }
   /// @brief World points of the features solved in the window (for the point cloud output).
   std::vector<Eigen::Vector3d> windowPoints() const;
+  /// @brief The solved features observed in window frame @p frame_index and anchored in an
+  /// earlier frame, with their observation there (VINS' keyframe_point for the pose graph).
+  std::vector<KeyframePoint> keyframePoints(int frame_index) const;
+  /// @brief World points of the features that left the window with the oldest frame at the last
+  /// MARGIN_OLD slide (the original's margin cloud, published as history_cloud); empty after a
+  /// MARGIN_SECOND_NEW slide.
+  const std::vector<Eigen::Vector3d>& marginalizedPoints() const { return marginalized_points_; }
+  /// @brief The newest pose's covariance after the last solve (with
+  /// EstimatorOptions::compute_pose_covariance; nullopt before the first solve or when the
+  /// Hessian could not be inverted).
+  const std::optional<PoseCovariance>& newestPoseCovariance() const { return pose_covariance_; }
   const EstimatorParams& params() const { return params_; }
 
  private:
@@ -151,10 +259,17 @@ class Estimator {
                          const Eigen::Quaterniond& q_bk_bk1, Eigen::Matrix3d* R_b_c);
   void rememberNewest();
   bool tryInitialize();
+  /// Records a rejected try in the pending report; returns false (for `return rejectInit(..)`).
+  bool rejectInit(InitRejection reason, std::string detail = {});
+  /// Completes the pending report after the first optimization and publishes it.
+  void finishInitializationReport();
   bool initialStructure();
   bool visualInitialAlign();
   void solveOdometry();
   void optimize();
+  /// Newest pose covariance in the solver's frame, tangent order [dp, dtheta_body] (see
+  /// PoseCovariance); false if the Hessian is singular.
+  bool solvedPoseCovariance(ceres::Problem* problem, Eigen::Matrix<double, 6, 6>* cov) const;
   void marginalize();
   /// Visual factor of observation @p j of @p track (first observation i = start frame).
   std::shared_ptr<const ceres::CostFunction> visualFactor(const FeatureTrack& track,
@@ -166,6 +281,8 @@ class Estimator {
   void fromParameterBlocks();
   std::vector<Eigen::Matrix3d> windowRotations() const;
   std::vector<Eigen::Vector3d> windowPositions() const;
+  /// World position of a solved track (anchored in its start frame).
+  Eigen::Vector3d trackPointWorld(const FeatureTrack& track) const;
   static std::unique_ptr<ExtrinsicRotationCalibrator> makeRotationCalibrator(
       const EstimatorParams& params);
 
@@ -208,7 +325,14 @@ class Estimator {
   FailureReason last_failure_ = FailureReason::kNone;
   int failure_count_ = 0;
   std::optional<int64_t> first_initialized_ns_;
+  // Initialization report: the tries since the last reset, and the latest success.
+  InitializationReport pending_init_;
+  std::optional<InitializationReport> last_init_;
+  int init_count_ = 0;
+  std::optional<int64_t> first_frame_ns_;
   FrameTimings timings_;
+  std::vector<Eigen::Vector3d> marginalized_points_;
+  std::optional<PoseCovariance> pose_covariance_;
 };
 
 }  // namespace vins::estimator

@@ -39,6 +39,11 @@ class MeasurementSynchronizer {
   std::optional<SyncedMeasurement> next(double td_s);
   /// @brief Forgets the frames and the IMU (after a restart the IMU stream is kept).
   void clearFrames() { frames_.clear(); }
+  /// @brief Forgets the frames, the IMU, the interpolation boundary and the last IMU stamp (the
+  /// counters stay): after a discontinuity of the IMU stream (ImuGuard's kRestart: a long gap or
+  /// a clock reset) no frame is integrated across it; frames older than the next sample are then
+  /// dropped as frames_before_imu.
+  void restart();
   std::size_t pendingFrames() const { return frames_.size(); }
   const SyncStats& stats() const { return stats_; }
 

@@ -18,9 +18,11 @@ struct ImageEntry {
 
 /// @brief The cam0 image list and the whole imu0 log of an ASL folder.
 struct EurocDataset {
-  std::vector<ImageEntry> images;            ///< sorted by stamp
-  std::vector<estimator::ImuSample> imu;     ///< in file order
-  int64_t skipped_imu_rows = 0;              ///< malformed or non-finite rows, skipped
+  /// In file order, like a live stream: a stamp that goes back is the ImageGuard's to drop.
+  std::vector<ImageEntry> images;
+  /// In file order; NaN and inf values are kept (the ImuGuard drops and counts them).
+  std::vector<estimator::ImuSample> imu;
+  int64_t skipped_imu_rows = 0;              ///< malformed rows (not 7 numbers), skipped
   int64_t skipped_image_rows = 0;            ///< malformed rows, skipped
 
   /// @brief Reads @p folder (the folder holding mav0/, or mav0 itself). Throws

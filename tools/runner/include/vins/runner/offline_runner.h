@@ -7,6 +7,9 @@
 #include <optional>
 #include <string>
 
+#include "vins/estimator/imu_guard.h"
+#include "vins/feature_tracker/image_guard.h"
+
 namespace vins::runner {
 
 struct RunnerOptions {
@@ -14,6 +17,13 @@ struct RunnerOptions {
   std::string dataset_path;  ///< a folder holding mav0/ (EuRoC ASL)
   std::string out_dir;       ///< overrides the config's output_path when not empty
   bool progress = false;     ///< a progress bar on stderr
+  /// Stop each window solve at the config's max_solver_time (wall time), as the nodes do. Off by
+  /// default: then only max_num_iterations bounds a solve and the output is reproducible.
+  bool solver_time_limit = false;
+  /// Also write pose_covariance.csv (the newest pose's covariance after each solve).
+  bool pose_covariance = false;
+  /// The BRIEF vocabulary for loop closure (empty: the shipped one).
+  std::string vocabulary_path;
 };
 
 /// @brief Median and 95th percentile of a per-frame time [ms].
@@ -22,6 +32,19 @@ struct TimingStat {
   double p95_ms = 0.0;
   double mean_ms = 0.0;
   std::size_t count = 0;
+};
+
+/// @brief What the input guards and the reader dropped or noticed: summary.json's "dropped"
+/// object and its "imu_gaps".
+struct InputFaults {
+  estimator::ImuGuardCounts imu;    ///< ImuGuard (imu_guard.h)
+  tracker::ImageGuardCounts image;  ///< ImageGuard (image_guard.h)
+  int64_t imu_malformed_rows = 0;   ///< imu0/data.csv rows that do not parse
+  int64_t image_malformed_rows = 0; ///< cam0/data.csv rows that do not parse
+  int64_t image_missing = 0;        ///< listed image files that do not exist
+  int64_t image_unreadable = 0;     ///< image files that exist but do not decode
+  int64_t frames_in_imu_gap = 0;    ///< frames waiting for IMU at a restart (never integrated)
+  int imu_restarts = 0;             ///< re-initializations after a long IMU gap or a clock reset
 };
 
 struct RunSummary {
@@ -38,11 +61,15 @@ struct RunSummary {
   double wall_s = 0.0;
   double data_s = 0.0;  ///< duration of the image stream
   TimingStat tracker, preintegration, optimization, marginalization, initialization;
+  TimingStat loop_closure;  ///< per keyframe: description, detection, optimization
+  int64_t loops = 0, loop_keyframes = 0;  ///< with loop_closure 1
   int64_t skipped_imu_rows = 0, unreadable_images = 0, imu_out_of_order = 0, frames_before_imu = 0;
+  InputFaults input;  ///< every drop, by kind
   std::string result_path;
 };
 
-/// @brief Runs the whole sequence; writes <out>/vins_result_no_loop.csv, summary.json and, when
+/// @brief Runs the whole sequence; writes <out>/vins_result_no_loop.csv, summary.json,
+/// initialization.json (initialization_json.h) and, when
 /// the extrinsic is estimated, extrinsic_parameter.csv. Throws std::runtime_error or
 /// vins::ConfigError with a clear message on a bad config or dataset.
 RunSummary runOffline(const RunnerOptions& options);

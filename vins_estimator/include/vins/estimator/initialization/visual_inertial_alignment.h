@@ -58,6 +58,18 @@ struct AlignmentFrame {
   const Preintegration* imu_from_prev = nullptr;
 };
 
+/// @brief How the unknown scale enters the linear system.
+enum class ScaleFormulation {
+  /// The original (seed 000 eqs 30-31): s multiplies the SfM displacements, which are then
+  /// regressors. Their noise biases the least-squares scale towards zero (regression dilution):
+  /// measured on generated windows of 1 s with 0.5 px pixel noise, -8 % to -60 %.
+  kScale,
+  /// The same equations multiplied by lambda = 1/s, with v' = lambda v and g' = lambda g_c0 as
+  /// unknowns: the SfM displacements become the observations (right-hand side) and the
+  /// regressors are the IMU terms, far less noisy; s = 1/lambda. Exact on exact data, like kScale.
+  kInverseScale,
+};
+
 /// @brief Why an alignment failed.
 enum class AlignmentStatus {
   kOk,
@@ -78,6 +90,9 @@ struct AlignmentResult {
   Eigen::Vector3d g_c0 = Eigen::Vector3d::Zero();  ///< refined gravity (|g_c0| = g_norm) in c0
   Eigen::Vector3d g_c0_linear = Eigen::Vector3d::Zero();  ///< unconstrained linear estimate
   double scale_linear = 0.0;                              ///< scale of the linear solution
+  /// Relative standard deviation of the refined scale, sqrt(Cov_ss) / s, from the last
+  /// refinement solve with its noise level estimated from the residual (see refineGravity).
+  double scale_rel_std = 0.0;
   std::vector<Eigen::Vector3d> v_b;  ///< velocity of body k in body frame k [m/s]
 };
 
@@ -94,13 +109,15 @@ struct AlignmentResult {
 /// @return false with fewer than two frames or a missing preintegration.
 bool solveGyroscopeBias(const std::vector<AlignmentFrame>& frames, Eigen::Vector3d* bg);
 
-/// @brief Velocities, gravity and scale (eqs 30-31), then refineGravity; see the file comment.
+/// @brief Velocities, gravity and scale (eqs 30-31), then refineGravity; see the file comment
+/// (kScale) and ScaleFormulation (kInverseScale).
 /// Fails (status, message) when the linear |g_c0| is off by more than kGravityNormTolerance, or
 /// the scale is not positive, before or after the refinement.
 /// @param p_b_c  camera centre in the body frame (VINS tic).
 /// @param g_norm the known gravity magnitude [m/s^2].
 AlignmentResult linearAlignment(const std::vector<AlignmentFrame>& frames,
-                                const Eigen::Vector3d& p_b_c, double g_norm);
+                                const Eigen::Vector3d& p_b_c, double g_norm,
+                                ScaleFormulation formulation = ScaleFormulation::kScale);
 
 /// @brief Gravity refinement (seed 000 eq. 33, seed 002 eqs 37-39): g_c0 = g_norm ĝ + [b1 b2] w
 /// with b1, b2 an orthonormal basis of the tangent plane at ĝ; the linear system of
@@ -108,7 +125,8 @@ AlignmentResult linearAlignment(const std::vector<AlignmentFrame>& frames,
 /// [b1 b2] w), kGravityRefinementIterations times (as the original). Velocities and scale are
 /// those of the last solve. @p g_c0 is the initial estimate in, the refined gravity out.
 AlignmentResult refineGravity(const std::vector<AlignmentFrame>& frames,
-                              const Eigen::Vector3d& p_b_c, double g_norm, Eigen::Vector3d g_c0);
+                              const Eigen::Vector3d& p_b_c, double g_norm, Eigen::Vector3d g_c0,
+                              ScaleFormulation formulation = ScaleFormulation::kScale);
 
 /// @brief Orthonormal basis [b1 b2] of the plane orthogonal to @p g (b1, b2, g/|g| right-handed).
 Eigen::Matrix<double, 3, 2> gravityTangentBasis(const Eigen::Vector3d& g);

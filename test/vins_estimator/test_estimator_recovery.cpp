@@ -1,0 +1,206 @@
+// Failure detection, reset and re-initialization (issue #6) on generated features and IMU with
+// injected faults: an accelerometer bias jump, a gross IMU fault, a tracker restart after a
+// data gap, frames without features; and the rotation calibration (estimate_extrinsic 2) from a
+// wrong guess, through the Estimator.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <iostream>
+
+#include "estimator_sim_harness.h"
+#include "init_report_metrics.h"
+
+namespace vins::estimator {
+namespace {
+
+constexpr int64_t kSecond = 1'000'000'000;
+
+/// Data time [s] of @p t_ns from the preset's first stamp.
+double at(int64_t t_ns) { return 1e-9 * static_cast<double>(t_ns - vins::sim::kPresetStartNs); }
+
+void printRun(const vins_test::SimRunResult& r, const char* name) {
+  std::cout << name << ":";
+  for (const auto& x : r.resets)
+    std::cout << " reset at " << at(x.t_ns) << " s (" << failureReasonName(x.reason) << ");";
+  for (const auto& x : r.initializations) {
+    std::cout << " init #" << x.index << " at " << at(x.t_ns) << " s after " << x.tries
+              << " tries;";
+  }
+  std::cout << " " << r.estimates.size() << " tracked frames\n";
+}
+
+/// Position + yaw ATE of the tracked frames from @p from_ns on, and their count.
+double ateFrom(const vins_test::SimRunResult& r, int64_t from_ns, std::size_t* count) {
+  std::vector<Eigen::Vector3d> est, gt;
+  for (std::size_t i = 0; i < r.estimates.size(); ++i) {
+    if (r.estimates[i].t_ns < from_ns) continue;
+    est.push_back(r.estimates[i].p_w_b);
+    gt.push_back(r.truth[i].p_w_b);
+  }
+  *count = est.size();
+  return vins_test::ateRmsePosYaw(est, gt);
+}
+
+/// The checks every recovery shares: the first reset is @p reason within [fault_ns, fault_ns +
+/// 3 s + late_s]; a later initialization follows each reset within @p reinit_s; tracking at the
+/// end, and the segment after the last initialization tracks the ground truth.
+void expectRecovery(const vins_test::SimRunResult& r, int64_t fault_ns, FailureReason reason,
+                    double late_s, double reinit_s) {
+  ASSERT_FALSE(r.resets.empty()) << "no reset";
+  EXPECT_EQ(r.resets.front().reason, reason) << failureReasonName(r.resets.front().reason);
+  EXPECT_GE(r.resets.front().t_ns, fault_ns);
+  EXPECT_LE(at(r.resets.front().t_ns), at(fault_ns) + 3.0 + late_s);
+  ASSERT_GE(r.initializations.size(), 2u) << "never re-initialized";
+  for (const vins_test::SimReset& reset : r.resets) {
+    const auto next =
+        std::find_if(r.initializations.begin(), r.initializations.end(),
+                     [&](const InitializationReport& x) { return x.t_ns > reset.t_ns; });
+    ASSERT_NE(next, r.initializations.end())
+        << "no initialization after the reset at " << at(reset.t_ns);
+    EXPECT_LT(at(next->t_ns) - at(reset.t_ns), reinit_s) << "reset at " << at(reset.t_ns);
+    // Each initialization after a reset starts its own count of tries from that reset.
+    EXPECT_GE(next->initializing_since_ns, reset.t_ns);
+  }
+  const InitializationReport& last = r.initializations.back();
+  EXPECT_EQ(last.index, static_cast<int>(r.initializations.size()));
+  ASSERT_FALSE(r.estimates.empty());
+  EXPECT_GT(r.estimates.back().t_ns, last.t_ns + 2 * kSecond) << "tracking did not continue";
+  std::size_t n = 0;
+  const double ate = ateFrom(r, last.t_ns, &n);
+  std::cout << "  after the last initialization: " << n << " frames, ATE " << ate << " m\n";
+  EXPECT_GT(n, 20u);
+  EXPECT_LT(ate, 0.1);
+}
+
+TEST(EstimatorRecovery, AccelerometerBiasJumpPastTheThreshold) {
+  // +1.5 m/s^2 on the accelerometer's x axis from 5 s to 8 s, with max_acc_bias 0.5 (the
+  // default 2.5 is not reached by this jump: the window absorbs part of it in the motion). The
+  // bias estimate follows the jump and crosses the threshold: kLargeAccBias, reset, and a new
+  // initialization once the window is consistent again.
+  vins_test::SimRunOptions o;
+  o.duration_s = 14.0;
+  const int64_t t0 = vins::sim::kPresetStartNs + 5 * kSecond, t1 = t0 + 3 * kSecond;
+  o.imu_hook = [&](ImuSample& s) {
+    if (s.t_ns >= t0 && s.t_ns < t1) s.acc_mps2.x() += 1.5;
+    return true;
+  };
+  EstimatorOptions opts;
+  opts.failure.max_acc_bias = 0.5;
+  const vins_test::SimRunResult r = vins_test::runOnSimulation(vins_test::simEstimatorParams(), opts, o);
+  printRun(r, "accelerometer bias jump");
+  expectRecovery(r, t0, FailureReason::kLargeAccBias, 3.0, 3.0);
+  EXPECT_EQ(r.failures, static_cast<int>(r.resets.size()));
+}
+
+TEST(EstimatorRecovery, GrossImuFaultWithDefaultThresholds) {
+  // +8 m/s^2 on every accelerometer axis for 3 s: with the original's thresholds the position
+  // jump checks catch it (the vertical one first on this motion).
+  vins_test::SimRunOptions o;
+  o.duration_s = 14.0;
+  const int64_t t0 = vins::sim::kPresetStartNs + 5 * kSecond, t1 = t0 + 3 * kSecond;
+  o.imu_hook = [&](ImuSample& s) {
+    if (s.t_ns >= t0 && s.t_ns < t1) s.acc_mps2 += Eigen::Vector3d::Constant(8.0);
+    return true;
+  };
+  const vins_test::SimRunResult r = vins_test::runOnSimulation(vins_test::simEstimatorParams(), EstimatorOptions{}, o);
+  printRun(r, "gross accelerometer fault");
+  // Re-initialization waits for the fault to end (t1): allow it 3 s after that.
+  expectRecovery(r, t0, FailureReason::kLargeZTranslation, 0.0, at(t1) - at(t0) + 3.0);
+}
+
+TEST(EstimatorRecovery, TrackerRestartAfterADataGap) {
+  // No images and no IMU from 6.0 s to 7.5 s; the first frame after the gap carries the
+  // tracker's restart flag (a stamp jump over 1 s), handled as the runner does.
+  vins_test::SimRunOptions o;
+  o.duration_s = 14.0;
+  const int64_t g0 = vins::sim::kPresetStartNs + 6 * kSecond, g1 = g0 + 1'500'000'000;
+  bool restarted = false;
+  o.frame_hook = [&](tracker::FeatureFrame& f) {
+    if (f.t_ns >= g0 && f.t_ns < g1) return false;
+    if (f.t_ns >= g1 && !restarted) f.restart = restarted = true;
+    return true;
+  };
+  o.imu_hook = [&](ImuSample& s) { return s.t_ns < g0 || s.t_ns >= g1; };
+  bool checked = false;
+  o.after_frame = [&](const Estimator& e, const tracker::FeatureFrame& f) {
+    if (!f.restart) return;
+    checked = true;
+    // State cleared: initializing again from this frame on, the old window gone.
+    EXPECT_FALSE(e.tracking());
+    EXPECT_LE(e.frameCount(), 1);
+    EXPECT_EQ(e.lastFailure(), FailureReason::kRestartRequested);
+  };
+  const vins_test::SimRunResult r = vins_test::runOnSimulation(vins_test::simEstimatorParams(), EstimatorOptions{}, o);
+  printRun(r, "tracker restart");
+  EXPECT_TRUE(checked);
+  ASSERT_EQ(r.resets.size(), 1u);
+  EXPECT_EQ(r.resets.front().t_ns, g1);
+  expectRecovery(r, g1, FailureReason::kRestartRequested, 0.0, 3.0);
+  EXPECT_EQ(r.failures, 0);  // a restart is not a failure
+  // The new initialization counted its tries from the restart frame.
+  EXPECT_EQ(r.initializations.back().initializing_since_ns, g1);
+}
+
+TEST(EstimatorRecovery, FramesWithoutFeatures) {
+  // Three frames (6.0 - 6.3 s) with every feature dropped: kFewFeatures on the first.
+  vins_test::SimRunOptions o;
+  o.duration_s = 14.0;
+  const int64_t d0 = vins::sim::kPresetStartNs + 6 * kSecond, d1 = d0 + 300'000'000;
+  o.frame_hook = [&](tracker::FeatureFrame& f) {
+    if (f.t_ns >= d0 && f.t_ns < d1) f.points.clear();
+    return true;
+  };
+  const vins_test::SimRunResult r = vins_test::runOnSimulation(vins_test::simEstimatorParams(), EstimatorOptions{}, o);
+  printRun(r, "frames without features");
+  expectRecovery(r, d0, FailureReason::kFewFeatures, 0.0, 3.0);
+  EXPECT_LT(r.resets.front().t_ns, d1);
+  EXPECT_EQ(r.failures, static_cast<int>(r.resets.size()));
+}
+
+TEST(EstimatorRecovery, ExtrinsicRotationCalibratedBeforeInitialization) {
+  // estimate_extrinsic 2 from a guess 20 degrees off (and no translation): the rotation is
+  // calibrated from the motion before the initialization, within 1 degree of the truth.
+  vins_test::SimRunOptions o;
+  o.duration_s = 12.0;
+  // A scene with depth (obstacles) and tracker-like noise: on the walls-only scene each view of
+  // one wall is planar and the relative poses fed to the calibrator carry the two-fold
+  // ambiguity of the essential matrix (1-2 deg errors; calibrated 1.7-6 deg off at 0.1-0.5 px).
+  o.num_interior_landmarks = 1000;
+  o.pixel_noise_px = 0.25;
+  EstimatorParams p = vins_test::simEstimatorParams();
+  const Eigen::Matrix3d R_true = p.R_b_c;
+  p.extrinsic_mode = ExtrinsicMode::kCalibrate;
+  p.R_b_c = R_true * Eigen::AngleAxisd(20.0 * M_PI / 180.0, Eigen::Vector3d(1, -1, 2).normalized())
+                         .toRotationMatrix();
+  p.p_b_c.setZero();
+  const auto errorDeg = [&](const Eigen::Matrix3d& R) {
+    return Eigen::AngleAxisd(Eigen::Quaterniond(R_true.transpose() * R)).angle() * 180.0 / M_PI;
+  };
+  double err_before_calibration = -1.0, err_calibrated = -1.0;
+  int64_t calibrated_ns = 0;
+  o.after_frame = [&](const Estimator& e, const tracker::FeatureFrame& f) {
+    if (err_before_calibration < 0.0) err_before_calibration = errorDeg(e.R_b_c());
+    if (err_calibrated < 0.0 && std::abs(errorDeg(e.R_b_c()) - err_before_calibration) > 1e-9) {
+      err_calibrated = errorDeg(e.R_b_c());
+      calibrated_ns = f.t_ns;
+    }
+  };
+  const vins_test::SimRunResult r = vins_test::runOnSimulation(p, EstimatorOptions{}, o);
+  printRun(r, "extrinsic calibration");
+  ASSERT_FALSE(r.initializations.empty());
+  const InitializationReport& rep = r.initializations.front();
+  const double err_init = errorDeg(rep.R_b_c);
+  const double err_end = errorDeg(r.R_b_c);
+  std::cout << "  R_b_c error: " << err_before_calibration << " deg at the start, "
+            << err_calibrated << " deg when calibrated (" << at(calibrated_ns) << " s), "
+            << err_init << " deg at the initialization (" << at(rep.t_ns) << " s), " << err_end
+            << " deg at the end\n";
+  EXPECT_NEAR(err_before_calibration, 20.0, 1e-6);  // the guess is what it starts from
+  EXPECT_LT(err_init, 1.0);
+  EXPECT_LT(err_end, 1.0);
+  EXPECT_EQ(r.failures, 0);
+  EXPECT_LT(at(rep.t_ns), 6.0);
+}
+
+}  // namespace
+}  // namespace vins::estimator
