@@ -1,8 +1,8 @@
 // vins_ros_feature_tracker_check CAM_DIR: talks to a running feature_tracker node (ROS master from
 // ROS_MASTER_URI). Publishes 20 real EuRoC images on /cam0/image_raw (mono8, five of them as
-// bgr8), one 16UC1 image (to be dropped) and one image stamped backwards (to restart), and checks
-// /feature_tracker/feature (VINS-Mono's PointCloud layout), /feature_tracker/feature_img and
-// /feature_tracker/restart. Exit 0 on success.
+// bgr8), one 16UC1 image (to be dropped) and three stamped back in time (a clock reset: restart),
+// and checks /feature_tracker/feature (VINS-Mono's PointCloud layout), /feature_tracker/feature_img
+// and /feature_tracker/restart. Exit 0 on success.
 #include <cv_bridge/cv_bridge.h>
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
@@ -119,8 +119,13 @@ int main(int argc, char** argv) {
     sent.insert(list[i].first);
   }
   send(cv::Mat(480, 752, CV_16UC1, cv::Scalar(1000)), "16UC1", list[20].first);  // dropped
-  const ros::Time back = list[10].first;  // before the last stamp: restart
-  send(cv::imread(list[10].second, cv::IMREAD_GRAYSCALE), "mono8", back);
+  // The clock goes back for good (as with rosbag play --loop): three images stamped before the
+  // last one. The image guard drops a single late image as out of order; the third in a row is
+  // a clock reset, and the tracker restarts.
+  for (int i = 10; i < 13; ++i) {
+    send(cv::imread(list[static_cast<std::size_t>(i)].second, cv::IMREAD_GRAYSCALE), "mono8",
+         list[static_cast<std::size_t>(i)].first);
+  }
   const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(1.5);
   while (ros::ok() && ros::WallTime::now() < end) {
     ros::spinOnce();
@@ -164,7 +169,7 @@ int main(int argc, char** argv) {
       max_seen = std::max(max_seen, id);
     }
   }
-  CHECK(restarts.size() == 1 && restarts[0], "%zu restart messages for one backwards stamp",
+  CHECK(restarts.size() == 1 && restarts[0], "%zu restart messages for a clock that went back",
         restarts.size());
   CHECK(track_images >= 1 && track_encoding == "bgr8", "%d track images, encoding '%s'",
         track_images, track_encoding.c_str());
