@@ -14,6 +14,11 @@ jobs="${JOBS:-$(nproc)}"
 # inside libstdc++'s <regex> (std::function in regex_automaton.h); -Werror stays on otherwise.
 flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 flags+=" -Wno-maybe-uninitialized"
+# Under ASan Eigen switches to its own aligned malloc (it tests __SANITIZE_ADDRESS__), which
+# stores an offset before each block; Ceres (not instrumented) allocates with plain malloc, so a
+# matrix made in libceres and freed here (ceres::GradientChecker's ProbeResults) would be freed
+# wrongly. glibc's malloc is 16-byte aligned, what Eigen needs without AVX: keep plain malloc.
+flags+=" -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
 
 cmake -S "$root" -B "$build" -DVINS_BUILD_ROS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DVINS_WERROR=ON -DCMAKE_CXX_FLAGS="$flags" \
