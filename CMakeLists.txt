@@ -5,6 +5,9 @@ project(vins VERSION 0.1.0 LANGUAGES CXX)
 # the standard library only); the ROS nodes build only when VINS_BUILD_ROS is ON and catkin is found.
 option(VINS_BUILD_ROS "Build the ROS 1 nodes (needs catkin and the ROS message packages)" ON)
 option(VINS_BUILD_TESTS "Build the gtest unit tests" ON)
+# The ROS-free tests need no ROS: `make test` builds and runs them once, in the plain CMake build,
+# and turns them OFF in the colcon build, which then builds only the ROS integration tests.
+option(VINS_BUILD_CORE_TESTS "With VINS_BUILD_TESTS: also the ROS-free unit and integration tests" ON)
 option(VINS_WERROR "Treat compiler warnings as errors" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
@@ -36,7 +39,7 @@ if(VINS_BUILD_ROS)
     message(WARNING "VINS_BUILD_ROS is ON but catkin was not found: building the ROS-free cores only")
   endif()
 endif()
-message(STATUS "vins: ROS nodes ${VINS_ROS_ENABLED}, tests ${VINS_BUILD_TESTS}")
+message(STATUS "vins: ROS nodes ${VINS_ROS_ENABLED}, tests ${VINS_BUILD_TESTS}, core tests ${VINS_BUILD_CORE_TESTS}")
 
 if(VINS_ROS_ENABLED)
   set(VINS_BIN_DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -61,6 +64,9 @@ endif()
 # vins_add_gtest(<name> SOURCES ... LIBS ... [PROPERTIES <ctest property> <value> ...]): one gtest
 # binary, its cases registered with ctest (PROPERTIES: set on every case, e.g. FIXTURES_REQUIRED).
 function(vins_add_gtest name)
+  if(NOT VINS_BUILD_CORE_TESTS)
+    return()
+  endif()
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)

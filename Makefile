@@ -11,7 +11,10 @@ ROOT       := $(CURDIR)
 JOBS       ?= $(shell nproc)
 BUILD_TYPE ?= Release
 CORE_DIR   := $(ROOT)/build/core
-COLCON_ARGS := --event-handlers console_direct+ --cmake-args -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DVINS_WERROR=ON
+# The colcon build holds the nodes and the ROS tests; the ROS-free tests are built and run once, in
+# the plain build (VINS_BUILD_CORE_TESTS=OFF here: compiling them twice doubled the build time).
+COLCON_ARGS := --event-handlers console_direct+ --cmake-args -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DVINS_WERROR=ON \
+  -DVINS_BUILD_TESTS=ON -DVINS_BUILD_CORE_TESTS=OFF
 
 .PHONY: all deps deps-core build build-core test test-core test-ros demo rviz-check sanitize clean help
 

@@ -2,20 +2,25 @@
 set(VINS_PYTHON "${PROJECT_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH
     "Python of the project's virtual environment (scripts/install_deps.sh creates it)")
 
-add_test(NAME core_is_ros_free
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR})
-
+# Always: the test libraries and the sequence generator (installed: `make demo` and the ROS tests
+# use `rosrun vins vins_sim_generate`). The ROS-free tests only with VINS_BUILD_CORE_TESTS (the
+# colcon build of `make test` turns them off: the plain build has built and run them already);
+# feature_tracker/ and faults/ also hold ROS tests, which their files register in ROS builds.
 add_subdirectory(common)
-add_subdirectory(config)
-add_subdirectory(camera_models)
-add_subdirectory(sim)
-add_subdirectory(eval)
 add_subdirectory(render)
+add_subdirectory(sim)
 add_subdirectory(feature_tracker)
-add_subdirectory(vins_estimator)
-add_subdirectory(pose_graph)
-add_subdirectory(runner)
 add_subdirectory(faults)
+if(VINS_BUILD_CORE_TESTS)
+  add_test(NAME core_is_ros_free
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR})
+  add_subdirectory(config)
+  add_subdirectory(camera_models)
+  add_subdirectory(eval)
+  add_subdirectory(vins_estimator)
+  add_subdirectory(pose_graph)
+  add_subdirectory(runner)
+endif()
 if(VINS_ROS_ENABLED)
   add_subdirectory(ros)
   add_subdirectory(ros_estimator)

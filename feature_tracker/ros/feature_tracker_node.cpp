@@ -2,7 +2,9 @@
 //
 // Thin ROS node around vins::tracker::FeatureTracker: subscribes `image_topic` (mono8, or
 // bgr8/rgb8 converted), publishes ~feature (sensor_msgs/PointCloud, VINS-Mono's layout),
-// ~feature_img (the tracks, when show_track) and ~restart (std_msgs/Bool). Single-threaded:
+// ~feature_img (the tracks, when show_track) and ~restart (std_msgs/Bool). Every image passes an
+// ImageGuard first: a wrong size, a uniform or frozen image, a duplicate or backward stamp is
+// dropped, counted and logged (rate-limited); the counts are printed on exit. Single-threaded:
 // callbacks run in ros::spin(), so Ctrl-C ends it cleanly.
 #include <cv_bridge/cv_bridge.h>
 #include <ros/ros.h>

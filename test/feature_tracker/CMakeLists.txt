@@ -1,14 +1,16 @@
 # Feature-tracker tests: unit tests of each step and of the tracker on analytic images, accuracy on
 # rendered sequences with ground truth, and behaviour on the real EuRoC images.
-vins_add_gtest(vins_feature_tracker_test
-  SOURCES
-    test_steps.cpp
-    test_tracker.cpp
-    test_rendered_sequence.cpp
-    test_euroc.cpp
-  LIBS vins_feature_tracker vins_render vins_sim vins_test_common opencv_imgproc opencv_imgcodecs)
-target_include_directories(vins_feature_tracker_test PRIVATE
-  ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/render)
+if(VINS_BUILD_CORE_TESTS)
+  vins_add_gtest(vins_feature_tracker_test
+    SOURCES
+      test_steps.cpp
+      test_tracker.cpp
+      test_rendered_sequence.cpp
+      test_euroc.cpp
+    LIBS vins_feature_tracker vins_render vins_sim vins_test_common opencv_imgproc opencv_imgcodecs)
+  target_include_directories(vins_feature_tracker_test PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/render)
+endif()
 
 # ROS integration test: the node on real EuRoC images through its own master (ROS builds only).
 if(VINS_ROS_ENABLED)

@@ -21,24 +21,26 @@ target_compile_definitions(vins_sim_generate PRIVATE
   VINS_SHARED_DATA_DIR="${VINS_SHARED_DATA_DIR}")
 install(TARGETS vins_sim_generate RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
 
-vins_add_gtest(vins_sim_test
-  SOURCES
-    test_spline.cpp
-    test_imu.cpp
-    test_fit_real.cpp
-    test_presets.cpp
-  LIBS vins_sim vins_test_common)
+if(VINS_BUILD_CORE_TESTS)
+  vins_add_gtest(vins_sim_test
+    SOURCES
+      test_spline.cpp
+      test_imu.cpp
+      test_fit_real.cpp
+      test_presets.cpp
+    LIBS vins_sim vins_test_common)
 
-vins_add_gtest(vins_sim_sequence_test SOURCES test_sequence.cpp
-  LIBS vins_sim_sequence vins_estimator vins_test_common opencv_imgcodecs)
+  vins_add_gtest(vins_sim_sequence_test SOURCES test_sequence.cpp
+    LIBS vins_sim_sequence vins_estimator vins_test_common opencv_imgcodecs)
 
-# scripts/asl_to_rosbag.py end to end on a generated sequence (Python, the project's venv).
-add_test(NAME sim_asl_to_rosbag
-  COMMAND ${VINS_PYTHON} -m unittest -v test_asl_to_rosbag
-  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-set_tests_properties(sim_asl_to_rosbag PROPERTIES
-  ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;VINS_SIM_GENERATE=$<TARGET_FILE:vins_sim_generate>"
-  TIMEOUT 300)
+  # scripts/asl_to_rosbag.py end to end on a generated sequence (Python, the project's venv).
+  add_test(NAME sim_asl_to_rosbag
+    COMMAND ${VINS_PYTHON} -m unittest -v test_asl_to_rosbag
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(sim_asl_to_rosbag PROPERTIES
+    ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;VINS_SIM_GENERATE=$<TARGET_FILE:vins_sim_generate>"
+    TIMEOUT 300)
+endif()
 
 # The libraries vins_sim_generate links (installed with it, so that `rosrun vins
 # vins_sim_generate` and `make demo` work from the install tree).

@@ -153,7 +153,11 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
   std::normal_distribution<double> pixel_noise(0.0, o.pixel_noise_px);
   const double f = 460.0, cx = 376.0, cy = 240.0;
 
-  vins::estimator::Estimator estimator(params, est_options);
+  // Solves bounded by max_num_iterations only, never by wall time: the results must not depend
+  // on the machine's load (a sanitizer build runs 3-5 times slower; so does a busy CI machine).
+  vins::estimator::EstimatorOptions options = est_options;
+  options.use_solver_time_limit = false;
+  vins::estimator::Estimator estimator(params, options);
   SimRunResult result;
   result.start_ns = traj.start_ns;
   result.traj = traj;

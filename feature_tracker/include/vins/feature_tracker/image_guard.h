@@ -16,7 +16,8 @@
 ///     levels (kUniform: a lens cap, a black or saturated exposure);
 ///  5. identical to the previous image that reached this check, byte for byte (kFrozen: a camera
 ///     driver sending its last buffer again with a new stamp). Compared by a 64-bit hash, so no
-///     copy of the image is kept.
+///     copy of the image is kept. A real sensor's noise never repeats an image; a noise-free
+///     rendering of a camera at rest would (the generator adds noise by default).
 ///
 /// Messages: one line per kind when due (the first occurrence, then at most once per
 /// log_period_s of data time, with the count); every clock reset gets its line.
