@@ -1,16 +1,24 @@
-# Command-line programs (ROS-free; installed where rosrun finds them).
+# Command-line programs (ROS-free, except vins_run's bag input in ROS builds; installed where
+# rosrun finds them).
 add_executable(vins_config_check vins_config_check.cpp)
 target_link_libraries(vins_config_check PRIVATE
   vins_camera_models vins_feature_tracker vins_estimator vins_pose_graph)
 install(TARGETS vins_config_check RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
 
 # The offline runner: tracker -> estimator in one process.
-add_library(vins_runner runner/src/euroc_dataset.cpp runner/src/offline_runner.cpp
-  runner/src/initialization_json.cpp)
+add_library(vins_runner runner/src/dataset.cpp runner/src/euroc_dataset.cpp
+  runner/src/offline_runner.cpp runner/src/initialization_json.cpp)
 target_include_directories(vins_runner PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/runner/include>)
 target_link_libraries(vins_runner PUBLIC vins_feature_tracker vins_estimator vins_pose_graph
-  PRIVATE opencv_imgcodecs)
+  PRIVATE opencv_imgcodecs opencv_imgproc)
+# --dataset file.bag: librosbag, in ROS builds only (the plain build's vins_run says it has no ROS).
+if(VINS_ROS_ENABLED)
+  target_sources(vins_runner PRIVATE runner/src/bag_dataset.cpp)
+  target_include_directories(vins_runner PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(vins_runner PRIVATE ${catkin_LIBRARIES})
+  target_compile_definitions(vins_runner PRIVATE VINS_RUNNER_WITH_ROSBAG)
+endif()
 # Where the runner looks for the shipped vocabulary (loop_closure 1, no --vocabulary).
 target_compile_definitions(vins_runner PRIVATE
   VINS_RUNNER_SOURCE_VOCABULARY="${VINS_POSE_GRAPH_VOCABULARY}"

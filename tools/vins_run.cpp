@@ -1,6 +1,6 @@
 /// @file
-/// @brief vins_run --config <yaml> --dataset <folder holding mav0/> --out <dir>: the offline
-/// runner (tracker and estimator in one process, deterministic, as fast as the CPU allows).
+/// @brief vins_run --config <yaml> --dataset <folder holding mav0/, or a .bag> --out <dir>: the
+/// offline runner (tracker and estimator in one process, deterministic, as fast as the CPU allows).
 
 #include <cstdio>
 #include <exception>
@@ -14,9 +14,10 @@
 namespace {
 
 void usage(std::ostream& os) {
-  os << "usage: vins_run --config <config.yaml> --dataset <sequence folder holding mav0/> "
-        "[--out <dir>] [--no-progress] [--solver-time-limit]\n"
-        "       [--covariance] [--vocabulary FILE]\n"
+  os << "usage: vins_run --config <config.yaml> --dataset <folder holding mav0/, or a .bag> "
+        "[--out <dir>]\n"
+        "       [--no-progress] [--solver-time-limit] [--covariance] [--vocabulary FILE]\n"
+        "  A bag (ROS builds only) is read on the config's image_topic and imu_topic.\n"
         "  Writes <dir>/vins_result_no_loop.csv (t_ns,p,q,v per frame), summary.json and, when the\n"
         "  extrinsic is estimated, extrinsic_parameter.csv. --out overrides output_path.\n"
         "  --solver-time-limit stops each window solve at the config's max_solver_time as the\n"

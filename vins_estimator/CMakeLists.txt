@@ -8,6 +8,7 @@ add_library(vins_estimator
   src/estimator.cpp
   src/estimator_init.cpp
   src/window_optimizer.cpp
+  src/relocalization.cpp
   src/preintegration.cpp
   src/imu_factor.cpp
   src/imu_propagator.cpp

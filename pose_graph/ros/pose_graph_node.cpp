@@ -7,7 +7,9 @@
 // In: `image_topic` (sensor_msgs/Image), /vins_estimator/keyframe_pose (nav_msgs/Odometry),
 // /vins_estimator/keyframe_point (sensor_msgs/PointCloud, layout in conversions.h),
 // /vins_estimator/odometry (nav_msgs/Odometry, corrected live for the visualization) and
-// /vins_estimator/extrinsic (nav_msgs/Odometry: p_b_c, q_b_c). A keyframe is the keyframe pose,
+// /vins_estimator/extrinsic (nav_msgs/Odometry: p_b_c, q_b_c) and /vins_estimator/relo_relative_pose
+// (nav_msgs/Odometry: the estimator's refinement of a loop sent on match_points, which replaces
+// the loop edge's PnP value; LoopClosure::refineLoop). A keyframe is the keyframe pose,
 // the keyframe points and the image with the same stamp.
 // Out (under ~): pose_graph_path (nav_msgs/Path, every keyframe's corrected pose, shifted by
 // visualization_shift_x/y), camera_pose_visual (MarkerArray: the corrected current camera),
@@ -41,6 +43,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdint>
 #include <cstdio>
@@ -112,6 +115,8 @@ class PoseGraphNode {
     odom_sub_ = nh.subscribe("/vins_estimator/odometry", 1000, &PoseGraphNode::onOdometry, this);
     extrinsic_sub_ =
         nh.subscribe("/vins_estimator/extrinsic", 100, &PoseGraphNode::onExtrinsic, this);
+    relo_sub_ = nh.subscribe("/vins_estimator/relo_relative_pose", 100,
+                             &PoseGraphNode::onReloRelativePose, this);
     {
       std::lock_guard<std::mutex> lock(graph_mutex_);
       const std::vector<pg::CorrectedPose> poses = lc_->correctedPoses();
@@ -138,6 +143,7 @@ class PoseGraphNode {
     point_sub_.shutdown();
     odom_sub_.shutdown();
     extrinsic_sub_.shutdown();
+    relo_sub_.shutdown();
     {
       std::lock_guard<std::mutex> lock(inbox_mutex_);
       stop_ = true;
@@ -156,9 +162,10 @@ class PoseGraphNode {
     std::printf(
         "pose_graph summary: keyframes_received=%lld keyframes_added=%lld keyframes_skipped=%lld "
         "keyframes_rejected=%lld keyframes_unpaired=%lld loaded=%lld loops=%lld "
-        "optimizations=%lld sequences=%d\n",
+        "optimizations=%lld sequences=%d loops_refined=%lld refinements_rejected=%lld\n",
         ll(s.received), ll(s.added), ll(s.skipped), ll(s.rejected), ll(unpaired_), ll(s.loaded),
-        ll(s.loops), ll(optimizations_), lc_->currentSequence());
+        ll(s.loops), ll(optimizations_), lc_->currentSequence(), ll(s.refinements),
+        ll(s.refinements_rejected));
     std::fflush(stdout);
   }
 
@@ -228,6 +235,18 @@ class PoseGraphNode {
     std::lock_guard<std::mutex> lock(graph_mutex_);
     T_b_c_ = *T;
     lc_->setBodyCamera(*T);
+  }
+
+  /// The estimator's relocalization of a loop sent on match_points: pose = the query body in the
+  /// old body frame, twist.linear.x = relative yaw [deg], twist.linear.y = the old index. It
+  /// replaces the loop edge's PnP value (used from the next optimization on).
+  void onReloRelativePose(const nav_msgs::OdometryConstPtr& msg) {
+    const std::optional<Eigen::Isometry3d> T = conv::fromOdometry(*msg);
+    const double yaw_deg = msg->twist.twist.linear.x, old_index = msg->twist.twist.linear.y;
+    if (!T || !std::isfinite(yaw_deg) || !std::isfinite(old_index)) return;
+    std::lock_guard<std::mutex> lock(graph_mutex_);
+    lc_->refineLoop(conv::stampNs(msg->header), static_cast<int>(std::lround(old_index)), *T,
+                    yaw_deg);
   }
 
   bool onSave(std_srvs::Empty::Request&, std_srvs::Empty::Response&) { return saveMap(); }
@@ -502,7 +521,7 @@ class PoseGraphNode {
   bool stopped_ = false;
 
   ros::Publisher path_pub_, camera_pub_, key_odom_pub_, match_image_pub_, match_points_pub_;
-  ros::Subscriber image_sub_, pose_sub_, point_sub_, odom_sub_, extrinsic_sub_;
+  ros::Subscriber image_sub_, pose_sub_, point_sub_, odom_sub_, extrinsic_sub_, relo_sub_;
   ros::ServiceServer save_srv_, new_seq_srv_;
 };
 

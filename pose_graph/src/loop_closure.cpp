@@ -118,6 +118,25 @@ LoopClosure::AddResult LoopClosure::addKeyframe(const KeyframeInput& in) {
   return result;
 }
 
+bool LoopClosure::refineLoop(int64_t query_t_ns, int old_index,
+                             const Eigen::Isometry3d& T_old_query, double relative_yaw_deg) {
+  constexpr double kMaxYawDeg = 30.0, kMaxTranslationM = 20.0;
+  bool ok = std::abs(relative_yaw_deg) < kMaxYawDeg &&
+            T_old_query.translation().norm() < kMaxTranslationM;
+  if (ok) {
+    ok = false;
+    // Newest first: the query is one of the last keyframes.
+    const auto& keyframes = graph_.keyframes();
+    for (auto it = keyframes.rbegin(); it != keyframes.rend(); ++it) {
+      if (it->second.t_ns != query_t_ns) continue;
+      ok = graph_.refineLoop(it->first, old_index, T_old_query);
+      break;
+    }
+  }
+  ++(ok ? stats_.refinements : stats_.refinements_rejected);
+  return ok;
+}
+
 void LoopClosure::setBodyCamera(const Eigen::Isometry3d& T_b_c) {
   if (detector_ && T_b_c.matrix().allFinite()) detector_->setBodyCamera(T_b_c);
 }

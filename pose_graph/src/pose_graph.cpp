@@ -266,6 +266,20 @@ void PoseGraph::addLoop(int query_index, int old_index, const Eigen::Isometry3d&
   pending_ = true;
 }
 
+bool PoseGraph::refineLoop(int query_index, int old_index, const Eigen::Isometry3d& T_old_query) {
+  const auto q = keyframes_.find(query_index);
+  if (q == keyframes_.end() || !q->second.loop || q->second.loop->old_index != old_index ||
+      !T_old_query.matrix().allFinite()) {
+    return false;
+  }
+  LoopEdge& edge = *q->second.loop;
+  edge.T_old_query = T_old_query;
+  const Eigen::Matrix3d& R_q = q->second.T_w_b_vio.linear();
+  edge.relative_yaw_deg = normalizeAngleDeg(
+      yawOfRotationDeg(R_q) - yawOfRotationDeg(R_q * T_old_query.linear().transpose()));
+  return true;
+}
+
 PoseGraphProblem PoseGraph::snapshot() {
   PoseGraphProblem problem;
   problem.params = params_;

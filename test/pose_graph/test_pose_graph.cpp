@@ -473,5 +473,58 @@ TEST(PoseGraphMerge, LoadedKeyframesStayFixed) {
   EXPECT_LT(optimized, 0.04);
 }
 
+
+// The estimator's relocalization refines a loop's PnP value (relo_relative_pose): the edge takes
+// the new value without asking for an optimization, and the next optimization uses it.
+TEST(PoseGraphRefineLoop, ReplacesTheMeasurementOfAnExistingLoopOnly) {
+  const Scenario s = makeScenario(realisticDrift(kN, 42));
+  PoseGraph g;
+  addKeyframes(&g, s, 0, kN - 1);
+  // A loop measured 0.4 m and 5 deg off (a poor PnP), then refined to the true relative pose.
+  Eigen::Isometry3d poor = relative(s, 25, 75);
+  poor.translation() += Eigen::Vector3d(0.3, -0.2, 0.1);
+  poor.linear() = poor.linear() * yawRotation(5.0);
+  g.addLoop(75, 25, poor);
+  ASSERT_TRUE(g.needsOptimization());
+  g.optimize();
+  EXPECT_FALSE(g.needsOptimization());
+
+  EXPECT_FALSE(g.refineLoop(74, 24, relative(s, 24, 74)));  // keyframe 74 has no loop
+  EXPECT_FALSE(g.refineLoop(75, 26, relative(s, 26, 75)));  // its loop goes to 25
+  Eigen::Isometry3d nan_pose = relative(s, 25, 75);
+  nan_pose.translation().x() = std::nan("");
+  EXPECT_FALSE(g.refineLoop(75, 25, nan_pose));
+  EXPECT_TRUE(g.refineLoop(75, 25, relative(s, 25, 75)));
+  EXPECT_FALSE(g.needsOptimization());  // used from the next optimization on
+  ASSERT_TRUE(g.keyframe(75).loop.has_value());
+  EXPECT_TRUE(g.keyframe(75).loop->T_old_query.isApprox(relative(s, 25, 75), 1e-12));
+  EXPECT_EQ(g.numLoops(), 1);
+
+  // Another loop triggers the next optimization, which now uses the refined value: the graph ends
+  // where a graph given the exact loop from the start ends, and the loop's two keyframes sit as
+  // the truth has them; without the refinement they keep the poor loop's error.
+  PoseGraph unrefined, exact;
+  addKeyframes(&unrefined, s, 0, kN - 1);
+  unrefined.addLoop(75, 25, poor);
+  addKeyframes(&exact, s, 0, kN - 1);
+  exact.addLoop(75, 25, relative(s, 25, 75));
+  for (PoseGraph* graph : {&unrefined, &exact}) graph->optimize();
+  for (PoseGraph* graph : {&g, &unrefined, &exact}) {
+    graph->addLoop(100, 50, relative(s, 50, 100));
+    graph->optimize();
+  }
+  const auto loopError = [&](const PoseGraph& graph) {
+    const Eigen::Isometry3d rel = graph.keyframe(25).T_w_b.inverse() * graph.keyframe(75).T_w_b;
+    return (rel.translation() - relative(s, 25, 75).translation()).norm();
+  };
+  std::printf("refined loop: 25 -> 75 position error %.4f m refined, %.4f m exact, %.4f m poor\n",
+              loopError(g), loopError(exact), loopError(unrefined));
+  // The same optimum up to the solver's tolerance (the two solves start from different poses).
+  EXPECT_NEAR(maxPositionError(g, s.truth, 0, kN - 1), maxPositionError(exact, s.truth, 0, kN - 1),
+              1e-3);
+  EXPECT_NEAR(loopError(g), loopError(exact), 1e-3);
+  EXPECT_LT(loopError(g), 0.7 * loopError(unrefined));  // here 0.025 m against 0.044 m
+}
+
 }  // namespace
 }  // namespace vins::pose_graph

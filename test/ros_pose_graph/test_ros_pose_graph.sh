@@ -59,7 +59,10 @@ if [[ -n "$generator" ]]; then gen=("$generator"); else gen=(rosrun vins vins_si
 config="$seq_dir/vins_config.yaml"
 out_dir="$tmp/output"
 map_dir="$tmp/map"
-sed -i "s|^output_path:.*|output_path: \"$out_dir/\"|; s|^pose_graph_save_path:.*|pose_graph_save_path: \"$map_dir/\"|" "$config"
+# With fast relocalization: the pose graph sends each loop's matches to the estimator
+# (match_points), which relocalizes its window and returns the refined loop (relo_relative_pose).
+sed -i "s|^output_path:.*|output_path: \"$out_dir/\"|; s|^pose_graph_save_path:.*|pose_graph_save_path: \"$map_dir/\"|; s|^fast_relocalization:.*|fast_relocalization: 1|" "$config"
+grep -q "^fast_relocalization: 1" "$config" || fail "could not turn fast_relocalization on in $config"
 echo "sequence ($duration s of the loop preset) and bag in $tmp"
 
 # 2. The launch, with its own master.
@@ -123,6 +126,15 @@ if grep -q "terminate called" "$tmp/launch.log"; then cat "$tmp/launch.log"; fai
 if grep -q "process has died" "$tmp/launch.log"; then cat "$tmp/launch.log"; fail "a node died"; fi
 if grep -q "escalating to SIG" "$tmp/launch.log"; then cat "$tmp/launch.log"; fail "a node ignored SIGINT"; fi
 grep "pose graph:" "$tmp/launch.log" | tail -n 3
+est_summary=$(grep "vins_estimator summary" "$tmp/launch.log") || fail "no vins_estimator summary on shutdown"
+relo_received=$(grep -o "relo_received=[0-9]*" <<<"$est_summary" | cut -d= -f2)
+relo_used=$(grep -o "relo_used=[0-9]*" <<<"$est_summary" | cut -d= -f2)
+refined=$(grep -o "loops_refined=[0-9]*" <<<"$summary" | cut -d= -f2)
+loops=$(grep -o " loops=[0-9]*" <<<"$summary" | cut -d= -f2)
+echo "relocalization: $loops loops, $relo_received match_points received by the estimator, $relo_used used in a solve, $refined loop edges refined"
+[[ "$relo_received" -ge 1 && "$relo_received" -le "$loops" ]] \
+  || fail "the estimator received $relo_received match_points for $loops loops"
+[[ "$relo_used" -ge 1 && "$refined" -ge 1 ]] || fail "no relocalization was used (used $relo_used, refined $refined)"
 
 # 6. The outputs.
 /usr/bin/python3 "$here/check_loop_result.py" "$loop_csv" "$out_dir/vins_result_no_loop.csv" \

@@ -23,6 +23,9 @@ vins_add_gtest(vins_estimator_sim_test SOURCES test_estimator_sim.cpp
 vins_add_gtest(vins_estimator_init_report_test
   SOURCES test_estimator_init_report.cpp test_estimator_recovery.cpp
   LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)
+# Tightly coupled relocalization (a loop's matches in one window solve).
+vins_add_gtest(vins_estimator_relocalization_test SOURCES test_estimator_relocalization.cpp
+  LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common opencv_calib3d)
 # The estimator's map outputs (keyframe_point, history_cloud) against the generated walls.
 vins_add_gtest(vins_estimator_outputs_test SOURCES test_estimator_outputs.cpp
   LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)

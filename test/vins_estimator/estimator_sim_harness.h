@@ -9,6 +9,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -51,6 +52,12 @@ struct SimRunOptions {
   /// Called after each processed frame.
   std::function<void(const vins::estimator::Estimator&, const vins::tracker::FeatureFrame&)>
       after_frame;
+  /// Called after each processed frame (after after_frame) with the landmarks (a feature's id is
+  /// its index): a returned request is queued with Estimator::setRelocalization for the next
+  /// solve, as the pose graph's match_points would be.
+  std::function<std::optional<vins::estimator::RelocalizationRequest>(
+      const vins::estimator::Estimator&, const std::vector<Eigen::Vector3d>& landmarks)>
+      relocalization;
 };
 
 /// A reset of the estimator seen by the harness: a failure or a restart.
@@ -254,6 +261,11 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
         result.initializations.push_back(*estimator.lastInitialization());
       }
       if (o.after_frame) o.after_frame(estimator, m->frame);
+      if (o.relocalization) {
+        if (auto request = o.relocalization(estimator, landmarks)) {
+          estimator.setRelocalization(*request);
+        }
+      }
       if (estimator.tracking()) {
         const int64_t t_true = m->frame.t_ns + td_ns;
         result.estimates.push_back(estimator.newestState());

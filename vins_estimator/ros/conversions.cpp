@@ -41,25 +41,39 @@ ImuSample toImuSample(const sensor_msgs::Imu& msg) {
   return s;
 }
 
+namespace {
+
+/// Finds the channels named @p names in @p msg, each with one value per point; false with a
+/// reason in @p error otherwise.
+template <std::size_t N>
+bool findChannels(const sensor_msgs::PointCloud& msg, const std::array<const char*, N>& names,
+                  std::array<const std::vector<float>*, N>* channels, std::string* error) {
+  for (std::size_t c = 0; c < N; ++c) {
+    const std::vector<float>*& found = (*channels)[c];
+    for (const sensor_msgs::ChannelFloat32& channel : msg.channels) {
+      if (channel.name == names[c]) found = &channel.values;
+    }
+    if (found == nullptr) {
+      *error = std::string("no channel '") + names[c] + "'";
+      return false;
+    }
+    if (found->size() != msg.points.size()) {
+      *error = std::string("channel '") + names[c] + "' has " + std::to_string(found->size()) +
+               " values for " + std::to_string(msg.points.size()) + " points";
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 std::optional<tracker::FeatureFrame> fromFeatureCloud(const sensor_msgs::PointCloud& msg,
                                                       std::string* error) {
   const std::array<const char*, 5> names = {"id_of_point", "u_of_point", "v_of_point",
                                             "velocity_x_of_point", "velocity_y_of_point"};
   std::array<const std::vector<float>*, 5> ch{};
-  for (std::size_t c = 0; c < names.size(); ++c) {
-    for (const sensor_msgs::ChannelFloat32& channel : msg.channels) {
-      if (channel.name == names[c]) ch[c] = &channel.values;
-    }
-    if (ch[c] == nullptr) {
-      *error = std::string("no channel '") + names[c] + "'";
-      return std::nullopt;
-    }
-    if (ch[c]->size() != msg.points.size()) {
-      *error = std::string("channel '") + names[c] + "' has " + std::to_string(ch[c]->size()) +
-               " values for " + std::to_string(msg.points.size()) + " points";
-      return std::nullopt;
-    }
-  }
+  if (!findChannels(msg, names, &ch, error)) return std::nullopt;
   tracker::FeatureFrame frame;
   frame.t_ns = stampNs(msg.header);
   frame.publish = true;
@@ -155,6 +169,52 @@ sensor_msgs::PointCloud toKeyframePoints(const std::vector<KeyframePoint>& point
     cloud.channels.push_back(std::move(ch));
   }
   return cloud;
+}
+
+std::optional<RelocalizationRequest> fromMatchPoints(const sensor_msgs::PointCloud& msg,
+                                                     std::string* error) {
+  const std::array<const char*, 9> names = {"feature_id", "old_index", "old_px",
+                                            "old_py",     "old_pz",    "old_qw",
+                                            "old_qx",     "old_qy",    "old_qz"};
+  if (msg.points.empty()) {
+    *error = "no points";
+    return std::nullopt;
+  }
+  std::array<const std::vector<float>*, 9> ch{};
+  if (!findChannels(msg, names, &ch, error)) return std::nullopt;
+  // The whole-match values, from the first point.
+  std::array<double, 8> whole{};
+  for (std::size_t c = 1; c < names.size(); ++c) whole[c - 1] = (*ch[c])[0];
+  const Eigen::Vector3d p(whole[1], whole[2], whole[3]);
+  const Eigen::Quaterniond q(whole[4], whole[5], whole[6], whole[7]);
+  if (!std::isfinite(whole[0]) || whole[0] < 0.0 || !p.allFinite() || !q.coeffs().allFinite() ||
+      std::abs(q.norm() - 1.0) > 1e-3) {
+    *error = "the old keyframe's index or pose is not valid";
+    return std::nullopt;
+  }
+  RelocalizationRequest request;
+  request.query_t_ns = stampNs(msg.header);
+  request.old_index = static_cast<int>(std::lround(whole[0]));
+  request.R_w_b_old = q.normalized().toRotationMatrix();
+  request.p_w_b_old = p;
+  for (std::size_t i = 0; i < msg.points.size(); ++i) {
+    const float id = (*ch[0])[i];
+    const geometry_msgs::Point32& pt = msg.points[i];
+    if (!std::isfinite(id) || !std::isfinite(pt.x) || !std::isfinite(pt.y)) continue;
+    request.points.push_back({static_cast<std::int64_t>(std::llround(id)),
+                              Eigen::Vector2d(pt.x, pt.y)});
+  }
+  return request;
+}
+
+nav_msgs::Odometry toReloRelativePose(const RelocalizationResult& result) {
+  nav_msgs::Odometry odom;
+  odom.header.stamp = toRosTime(result.query_t_ns);
+  odom.header.frame_id = "world";
+  odom.pose.pose = toPose(result.p_old_query, Eigen::Quaterniond(result.R_old_query).normalized());
+  odom.twist.twist.linear.x = result.relative_yaw_deg;
+  odom.twist.twist.linear.y = result.old_index;
+  return odom;
 }
 
 }  // namespace vins::estimator::ros_conversions

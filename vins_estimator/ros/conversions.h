@@ -68,4 +68,17 @@ sensor_msgs::PointCloud toPointCloud(const std::vector<Eigen::Vector3d>& points_
 sensor_msgs::PointCloud toKeyframePoints(const std::vector<KeyframePoint>& points,
                                          const ros::Time& stamp);
 
+/// @brief The pose graph's `match_points` (layout in pose_graph/ros/conversions.h: points = old
+/// normalized (x, y, 1), stamp = the query keyframe, channels "feature_id", "old_index", "old_px"
+/// .. "old_qz" found by name, one value per point). nullopt with a reason in @p error when a
+/// channel is missing or of the wrong length, the cloud is empty, or the old pose is not finite.
+/// Non-finite points are skipped.
+std::optional<RelocalizationRequest> fromMatchPoints(const sensor_msgs::PointCloud& msg,
+                                                     std::string* error);
+
+/// @brief VINS-Mono's `relo_relative_pose`: header.stamp = the query frame, pose = the query body
+/// pose in the old body frame, twist.linear.x = the relative yaw [deg], twist.linear.y = the old
+/// keyframe's pose-graph index.
+nav_msgs::Odometry toReloRelativePose(const RelocalizationResult& result);
+
 }  // namespace vins::estimator::ros_conversions

@@ -1,10 +1,11 @@
 // rosrun vins vins_estimator _config_file:=<vins config>
 //
 // Thin ROS node around vins::estimator::Estimator. Subscribes `imu_topic` (sensor_msgs/Imu),
-// /feature_tracker/feature (sensor_msgs/PointCloud) and /feature_tracker/restart (std_msgs/Bool);
-// publishes under ~ (VINS-Mono's names): imu_propagate (IMU rate), odometry, path, camera_pose,
-// point_cloud, history_cloud, extrinsic, keyframe_pose, keyframe_point, and tf world->body,
-// body->camera; writes
+// /feature_tracker/feature (sensor_msgs/PointCloud), /feature_tracker/restart (std_msgs/Bool) and
+// /pose_graph/match_points (the relocalization input, sensor_msgs/PointCloud); publishes under ~
+// (VINS-Mono's names): imu_propagate (IMU rate), odometry, path, camera_pose, point_cloud,
+// history_cloud, extrinsic, keyframe_pose, keyframe_point, relo_relative_pose (after a solve with
+// a relocalization), and tf world->body, body->camera; writes
 // <output_path>/vins_result_no_loop.csv like the offline runner.
 //
 // Threads: the ROS callbacks (ros::spin) only convert and queue; one worker owns the
@@ -100,11 +101,13 @@ class EstimatorNode {
     extrinsic_pub_ = pnh.advertise<nav_msgs::Odometry>("extrinsic", 1000);
     keyframe_pose_pub_ = pnh.advertise<nav_msgs::Odometry>("keyframe_pose", 1000);
     keyframe_point_pub_ = pnh.advertise<sensor_msgs::PointCloud>("keyframe_point", 1000);
+    relo_relative_pose_pub_ = pnh.advertise<nav_msgs::Odometry>("relo_relative_pose", 1000);
     path_.header.frame_id = "world";
     imu_sub_ = nh.subscribe(params.imu_topic, 2000, &EstimatorNode::onImu, this,
                             ros::TransportHints().tcpNoDelay());
     feature_sub_ = nh.subscribe("/feature_tracker/feature", 2000, &EstimatorNode::onFeature, this);
     restart_sub_ = nh.subscribe("/feature_tracker/restart", 100, &EstimatorNode::onRestart, this);
+    match_sub_ = nh.subscribe("/pose_graph/match_points", 100, &EstimatorNode::onMatchPoints, this);
     // Last: nothing after it may throw, or the joinable thread would terminate the process.
     worker_ = std::thread([this] { run(); });
     ROS_INFO("vins_estimator: IMU on %s, features on /feature_tracker/feature, writing %s",
@@ -123,6 +126,7 @@ class EstimatorNode {
     imu_sub_.shutdown();
     feature_sub_.shutdown();
     restart_sub_.shutdown();
+    match_sub_.shutdown();
     buffer_.shutdown();
     if (worker_.joinable()) worker_.join();
     result_.flush();
@@ -145,12 +149,14 @@ class EstimatorNode {
         "imu_held_after_gap=%lld imu_gaps_bridged=%lld imu_gap_resets=%lld imu_clock_resets=%lld "
         "imu_restarts=%lld imu_propagate_published=%lld feature_msgs=%lld "
         "feature_msgs_dropped=%lld frames_processed=%lld frames_tracked=%lld restarts=%lld "
-        "failure_resets=%d frames_before_imu=%lld\n",
+        "failure_resets=%d frames_before_imu=%lld relo_received=%lld relo_dropped=%lld "
+        "relo_used=%lld\n",
         ll(imu_received_), ll(imu.non_finite), ll(imu.out_of_order), ll(imu.duplicate),
         ll(imu.out_of_range), ll(imu.held_after_gap), ll(imu.gaps_bridged), ll(imu.gap_resets),
         ll(imu.clock_resets), ll(imu_restarts_), ll(imu_propagated_), ll(feature_msgs_),
         ll(feature_dropped_), ll(frames_processed_), ll(frames_tracked_), ll(restarts_),
-        estimator_.failureCount(), ll(sync.frames_before_imu));
+        estimator_.failureCount(), ll(sync.frames_before_imu), ll(relo_received_),
+        ll(relo_dropped_), ll(estimator_.relocalizationStats().used));
     std::fflush(stdout);
   }
 
@@ -236,6 +242,19 @@ class EstimatorNode {
     buffer_.push(RestartRequest{});
   }
 
+  void onMatchPoints(const sensor_msgs::PointCloudConstPtr& msg) {
+    std::string error;
+    std::optional<est::RelocalizationRequest> request = conv::fromMatchPoints(*msg, &error);
+    if (!request) {
+      ++relo_dropped_;
+      ROS_WARN_THROTTLE(5.0, "vins_estimator: match_points dropped: %s (%lld dropped so far)",
+                        error.c_str(), ll(relo_dropped_));
+      return;
+    }
+    ++relo_received_;
+    buffer_.push(std::move(*request));
+  }
+
   // ---- worker thread ----
 
   void run() {
@@ -247,6 +266,9 @@ class EstimatorNode {
           sync_.addImu(*imu);
         } else if (auto* frame = std::get_if<vins::tracker::FeatureFrame>(&m)) {
           sync_.addFrame(*frame);
+        } else if (auto* relo = std::get_if<est::RelocalizationRequest>(&m)) {
+          estimator_.setRelocalization(*relo);
+          continue;
         } else {
           restart(std::get<RestartRequest>(m).imu_discontinuity);
           continue;
@@ -356,6 +378,9 @@ class EstimatorNode {
     tf_.sendTransform(conv::toTransform(p_b_c, q_b_c.normalized(), stamp, "body", "camera"));
 
     publishKeyframe();
+    if (const std::optional<est::RelocalizationResult>& relo = estimator_.lastRelocalization()) {
+      relo_relative_pose_pub_.publish(conv::toReloRelativePose(*relo));
+    }
   }
 
   /// As the original: when the oldest frame was marginalized (the second newest became a
@@ -392,11 +417,13 @@ class EstimatorNode {
   bool stopped_ = false;
 
   std::atomic<std::int64_t> imu_received_{0}, imu_restarts_{0}, imu_propagated_{0},
-      feature_msgs_{0}, feature_dropped_{0}, frames_processed_{0}, frames_tracked_{0}, restarts_{0};
+      feature_msgs_{0}, feature_dropped_{0}, frames_processed_{0}, frames_tracked_{0}, restarts_{0},
+      relo_received_{0}, relo_dropped_{0};
 
   ros::Publisher imu_propagate_pub_, odometry_pub_, path_pub_, camera_pose_pub_, point_cloud_pub_,
-      history_cloud_pub_, extrinsic_pub_, keyframe_pose_pub_, keyframe_point_pub_;
-  ros::Subscriber imu_sub_, feature_sub_, restart_sub_;
+      history_cloud_pub_, extrinsic_pub_, keyframe_pose_pub_, keyframe_point_pub_,
+      relo_relative_pose_pub_;
+  ros::Subscriber imu_sub_, feature_sub_, restart_sub_, match_sub_;
 };
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "vins/estimator/imu_types.h"
+#include "vins/estimator/relocalization.h"
 #include "vins/feature_tracker/feature_frame.h"
 
 namespace vins::estimator::ros_node {
@@ -22,7 +23,9 @@ struct RestartRequest {
 
 /// @brief One input of the worker, kept in arrival order so a restart falls between the right
 /// frames.
-using Measurement = std::variant<ImuSample, tracker::FeatureFrame, RestartRequest>;
+/// A verified loop from the pose graph (/pose_graph/match_points) for the next window solve.
+using Measurement =
+    std::variant<ImuSample, tracker::FeatureFrame, RestartRequest, RelocalizationRequest>;
 
 /// @brief A FIFO of measurements: the callbacks push(), the worker waitAndTake()s everything
 /// queued. shutdown() wakes the worker, which then stops; later pushes are ignored.

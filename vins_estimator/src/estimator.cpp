@@ -69,6 +69,8 @@ void Estimator::reset() {
   features_.clear();
   marginalized_points_.clear();
   pose_covariance_.reset();
+  pending_relo_.reset();
+  relo_slot_ = -1;
   prior_.reset();
   have_imu_ = false;
   last_imu_t_ns_ = 0;
@@ -110,9 +112,14 @@ void Estimator::processImu(double dt_s, const Eigen::Vector3d& acc, const Eigen:
 
 void Estimator::processFrame(const tracker::FeatureFrame& frame, const std::vector<ImuSample>& imu) {
   timings_ = FrameTimings{};
+  last_relo_.reset();
   if (frame.restart) {
     last_failure_ = FailureReason::kRestartRequested;
     reset();
+  }
+  if (pending_relo_ && status_ != Status::kTracking) {
+    ++relo_stats_.not_tracking;
+    pending_relo_.reset();
   }
   const auto t0 = std::chrono::steady_clock::now();
   for (const ImuSample& sample : imu) {
@@ -200,6 +207,11 @@ void Estimator::processFrame(const tracker::FeatureFrame& frame, const std::vect
   slideWindow();
   features_.removeFailures();
   rememberNewest();
+}
+
+void Estimator::setRelocalization(const RelocalizationRequest& request) {
+  ++relo_stats_.requests;
+  pending_relo_ = request;
 }
 
 void Estimator::rememberNewest() {

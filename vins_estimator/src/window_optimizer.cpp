@@ -89,6 +89,79 @@ void Estimator::fromParameterBlocks() {
   }
   features_.setInverseDepths(para_inv_depth_);
   if (params_.estimate_td) td_s_ = para_td_[0];
+  if (relo_slot_ >= 0 && pending_relo_) {
+    // The old keyframe's solved pose, re-anchored like the window (the original's relo_r/relo_t).
+    RelocalizationResult r;
+    r.query_t_ns = pending_relo_->query_t_ns;
+    r.old_index = pending_relo_->old_index;
+    r.window_index = relo_slot_;
+    r.R_vio_b_old = rot_diff * rotationOf(para_relo_pose_.data());
+    r.p_vio_b_old = rot_diff * (Eigen::Map<const Eigen::Vector3d>(para_relo_pose_.data()) - p0_opt) +
+                    origin;
+    const Slot& query = slots_[static_cast<std::size_t>(relo_slot_)];
+    r.terms = relo_terms_;
+    completeRelocalization(query.R, query.p, *pending_relo_, &r);
+    last_relo_ = r;
+  }
+}
+
+int Estimator::addRelocalizationTerms(ceres::Problem* problem, ceres::LossFunction* loss,
+                                      std::vector<std::shared_ptr<const ceres::CostFunction>>* keep) {
+  relo_terms_ = 0;
+  if (!pending_relo_) return -1;
+  const RelocalizationRequest& request = *pending_relo_;
+  // The query frame among the window's keyframes (the original searches slots 0..WINDOW_SIZE-1).
+  int slot = -1;
+  for (int i = 0; i < window_size_; ++i) {
+    if (slots_[static_cast<std::size_t>(i)].t_ns == request.query_t_ns) slot = i;
+  }
+  if (slot < 0) {
+    ++relo_stats_.query_not_in_window;
+    pending_relo_.reset();
+    return -1;
+  }
+  std::unordered_map<int64_t, Eigen::Vector2d> old_norm;
+  for (const RelocalizationPoint& p : request.points) {
+    if (p.old_norm.allFinite()) old_norm[p.feature_id] = p.old_norm;
+  }
+  // Every solved window feature anchored at or before the query frame and matched in the old
+  // keyframe: seen from its anchor frame i, observed in the old keyframe (seed 003 eq. 18's
+  // retrieved-feature terms, the same residual as eq. 17).
+  struct Term {
+    const FeatureTrack* track;
+    double* inv_depth;
+    Eigen::Vector2d old;
+  };
+  std::vector<Term> terms;
+  std::size_t k = 0;
+  for (const FeatureTrack& t : features_.tracks()) {
+    if (!features_.isUsable(t)) continue;
+    double* inv_depth = &para_inv_depth_[k++];
+    if (t.start_frame > slot) continue;
+    const auto it = old_norm.find(t.id);
+    if (it != old_norm.end()) terms.push_back({&t, inv_depth, it->second});
+  }
+  if (static_cast<int>(terms.size()) < RelocalizationStats::kMinTerms) {
+    ++relo_stats_.too_few_terms;
+    pending_relo_.reset();
+    return -1;
+  }
+  // Started at the query frame's pose (the loop's two views are close), left free.
+  para_relo_pose_ = para_pose_[static_cast<std::size_t>(slot)];
+  problem->AddParameterBlock(para_relo_pose_.data(), 7, const_cast<PoseManifold*>(&poseManifold()));
+  const double sqrt_info = params_.focal_length_px / 1.5;
+  for (const Term& term : terms) {
+    auto factor = std::make_shared<ProjectionFactor>(
+        term.track->observations.front().xyz, Eigen::Vector3d(term.old.x(), term.old.y(), 1.0),
+        VisualResidualModel::kUnitSphere, sqrt_info);
+    keep->push_back(factor);
+    problem->AddResidualBlock(const_cast<ProjectionFactor*>(factor.get()), loss,
+                              para_pose_[static_cast<std::size_t>(term.track->start_frame)].data(),
+                              para_relo_pose_.data(), para_ex_pose_.data(), term.inv_depth);
+  }
+  relo_terms_ = static_cast<int>(terms.size());
+  ++relo_stats_.used;
+  return slot;
 }
 
 std::shared_ptr<const ceres::CostFunction> Estimator::visualFactor(const FeatureTrack& track,
@@ -174,6 +247,8 @@ void Estimator::optimize() {
     }
   }
 
+  relo_slot_ = addRelocalizationTerms(&problem, &loss, &keep);
+
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_SCHUR;
   options.trust_region_strategy_type = ceres::DOGLEG;
@@ -194,6 +269,8 @@ void Estimator::optimize() {
   const Eigen::Matrix3d R_newest_solver =
       rotationOf(para_pose_[static_cast<std::size_t>(window_size_)].data());
   fromParameterBlocks();
+  pending_relo_.reset();  // its terms are used in this one solve (never marginalized)
+  relo_slot_ = -1;
   timings_.optimization_ms = msSince(t0);
   pose_covariance_.reset();
   if (have_cov) {

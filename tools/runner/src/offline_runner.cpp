@@ -12,7 +12,6 @@
 #include <iostream>
 #include <iterator>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <unistd.h>
 #include <utility>
@@ -27,7 +26,7 @@
 #include "vins/pose_graph/loop_closure.h"
 #include "vins/pose_graph/pose_graph_params.h"
 #include "vins/pose_graph/vocabulary.h"
-#include "vins/runner/euroc_dataset.h"
+#include "vins/runner/dataset.h"
 #include "vins/runner/initialization_json.h"
 
 namespace vins::runner {
@@ -65,6 +64,20 @@ Eigen::Isometry3d isometry(const Eigen::Quaterniond& q, const Eigen::Vector3d& p
   T.linear() = q.normalized().toRotationMatrix();
   T.translation() = p;
   return T;
+}
+
+/// A verified loop as the estimator's relocalization input (what match_points carries).
+estimator::RelocalizationRequest relocalizationRequest(const pose_graph::RelocalizationMatch& m) {
+  estimator::RelocalizationRequest request;
+  request.query_t_ns = m.query_t_ns;
+  request.old_index = m.match.old_index;
+  request.R_w_b_old = m.T_w_b_old.linear();
+  request.p_w_b_old = m.T_w_b_old.translation();
+  const std::size_t n = std::min(m.feature_ids.size(), m.match.old_norm.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    request.points.push_back({m.feature_ids[i], m.match.old_norm[i]});
+  }
+  return request;
 }
 
 double cpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
@@ -125,7 +138,11 @@ RunSummary runOffline(const RunnerOptions& options) {
   if (!options.out_dir.empty()) est_params.output_path = fs::absolute(options.out_dir).string();
   fs::create_directories(est_params.output_path);
 
-  const EurocDataset data = EurocDataset::load(options.dataset_path);
+  // An ASL folder or a bag: the stamps and the IMU now, each image when the loop reaches it.
+  const std::unique_ptr<Dataset> dataset =
+      openDataset(options.dataset_path, tracker_params.image_topic, est_params.imu_topic);
+  const std::vector<int64_t>& image_t_ns = dataset->imageStamps();
+  const std::vector<estimator::ImuSample>& imu = dataset->imu();
   tracker::FeatureTracker tracker(tracker_params, camera);
   estimator::EstimatorOptions est_options;
   // Deterministic by default: iterations only, not wall time.
@@ -152,7 +169,7 @@ RunSummary runOffline(const RunnerOptions& options) {
 
   RunSummary summary;
   summary.result_path = est_params.resultNoLoopPath();
-  summary.skipped_imu_rows = data.skipped_imu_rows;
+  summary.skipped_imu_rows = dataset->skippedImuRows();
   std::ofstream result(summary.result_path);
   if (!result) throw std::runtime_error(summary.result_path + ": cannot be written");
   std::ofstream covariance;
@@ -165,7 +182,7 @@ RunSummary runOffline(const RunnerOptions& options) {
   std::vector<double> t_tracker, t_pre, t_opt, t_marg, t_init;
   std::vector<estimator::InitializationReport> init_reports;
   std::size_t imu_next = 0;
-  const int64_t t_first = data.images.front().t_ns;
+  const int64_t t_first = image_t_ns.front();
   const bool tty = options.progress && isatty(STDERR_FILENO);
   // As the estimator node publishes keyframe_pose / keyframe_point: when the oldest frame was
   // marginalized, window frame window_size - 2 becomes a pose-graph keyframe.
@@ -195,7 +212,11 @@ RunSummary runOffline(const RunnerOptions& options) {
     if (est_params.extrinsic_mode != estimator::ExtrinsicMode::kFixed) {
       loop->setBodyCamera(isometry(Eigen::Quaterniond(estimator.R_b_c()), estimator.p_b_c()));
     }
-    loop->addKeyframe(input);
+    const pose_graph::LoopClosure::AddResult added = loop->addKeyframe(input);
+    if (added.loop && pg_params.fast_relocalization) {
+      // As match_points to the estimator node: the next window solve relocalizes.
+      estimator.setRelocalization(relocalizationRequest(*added.loop));
+    }
     if (loop->needsOptimization()) loop->optimize();
     t_loop.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
@@ -220,6 +241,13 @@ RunSummary runOffline(const RunnerOptions& options) {
         if (covariance.is_open() && cov && cov->t_ns == m->frame.t_ns) {
           writeCovarianceRow(covariance, *cov, estimator.newestState());
         }
+      }
+      if (loop && estimator.lastRelocalization()) {
+        // As relo_relative_pose to the pose graph node: the refined loop replaces the PnP value.
+        const estimator::RelocalizationResult& r = *estimator.lastRelocalization();
+        loop->refineLoop(r.query_t_ns, r.old_index,
+                         isometry(Eigen::Quaterniond(r.R_old_query), r.p_old_query),
+                         r.relative_yaw_deg);
       }
       if (loop) feedLoopClosure();
     }
@@ -249,37 +277,34 @@ RunSummary runOffline(const RunnerOptions& options) {
     }
     sync.addImu(sample);
   };
-  for (std::size_t k = 0; k < data.images.size(); ++k) {
-    const ImageEntry& entry = data.images[k];
+  for (const std::string& line : dataset->notes()) note(line);
+  for (std::size_t k = 0; k < image_t_ns.size(); ++k) {
+    const int64_t t_ns = image_t_ns[k];
     ++summary.images;
     std::string message;
-    cv::Mat image;
-    if (!fs::exists(entry.path)) {
+    ImageRead read = dataset->readImage(k);
+    const cv::Mat& image = read.image;
+    if (read.status == ImageRead::Status::kMissing) {
       ++summary.input.image_missing;
-      if (log_missing.tick(entry.t_ns)) {
-        message = "image " + entry.path + " does not exist: skipped (" +
-                  std::to_string(log_missing.count()) + " so far)";
+      if (log_missing.tick(t_ns)) {
+        message = read.error + ": skipped (" + std::to_string(log_missing.count()) + " so far)";
       }
-    } else {
-      image = cv::imread(entry.path, cv::IMREAD_GRAYSCALE);
-      if (image.empty()) {
-        ++summary.input.image_unreadable;
-        if (log_unreadable.tick(entry.t_ns)) {
-          message = "image " + entry.path + " cannot be decoded: skipped (" +
-                    std::to_string(log_unreadable.count()) + " so far)";
-        }
+    } else if (read.status == ImageRead::Status::kUnreadable) {
+      ++summary.input.image_unreadable;
+      if (log_unreadable.tick(t_ns)) {
+        message = read.error + ": skipped (" + std::to_string(log_unreadable.count()) + " so far)";
       }
     }
-    if (!image.empty() && tracker::isAccepted(image_guard.check(entry.t_ns, image, &message))) {
+    if (!image.empty() && tracker::isAccepted(image_guard.check(t_ns, image, &message))) {
       if (loop) {
-        recent_images.emplace_back(entry.t_ns, image);
+        recent_images.emplace_back(t_ns, image);
         // The keyframe is two window frames back: a few dozen images cover it at any rate.
         while (recent_images.size() > 4 * static_cast<std::size_t>(est_params.window_size + 2)) {
           recent_images.pop_front();
         }
       }
       const auto t0 = std::chrono::steady_clock::now();
-      const tracker::FeatureFrame frame = tracker.processImage(entry.t_ns, image);
+      const tracker::FeatureFrame frame = tracker.processImage(t_ns, image);
       t_tracker.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       if (frame.restart) {
         ++summary.restarts;
@@ -290,24 +315,24 @@ RunSummary runOffline(const RunnerOptions& options) {
     }
     note(message);
     // Feed the IMU up to a little past the frame's state time (td may be estimated).
-    const int64_t horizon = entry.t_ns + static_cast<int64_t>(std::llround((estimator.td_s() + 0.05) * 1e9));
-    while (imu_next < data.imu.size() && data.imu[imu_next].t_ns <= horizon) {
-      feedImu(data.imu[imu_next++]);
+    const int64_t horizon = t_ns + static_cast<int64_t>(std::llround((estimator.td_s() + 0.05) * 1e9));
+    while (imu_next < imu.size() && imu[imu_next].t_ns <= horizon) {
+      feedImu(imu[imu_next++]);
     }
-    const bool last_image = k + 1 == data.images.size();
+    const bool last_image = k + 1 == image_t_ns.size();
     if (last_image) {
-      while (imu_next < data.imu.size()) feedImu(data.imu[imu_next++]);
+      while (imu_next < imu.size()) feedImu(imu[imu_next++]);
     }
     processReady();
     if (tty && (k % 10 == 0 || last_image)) {
-      progressBar(static_cast<double>(k + 1) / static_cast<double>(data.images.size()),
-                  1e-9 * static_cast<double>(entry.t_ns - t_first));
+      progressBar(static_cast<double>(k + 1) / static_cast<double>(image_t_ns.size()),
+                  1e-9 * static_cast<double>(t_ns - t_first));
     }
   }
   if (tty) std::fprintf(stderr, "\n");
   result.close();
 
-  summary.data_s = 1e-9 * static_cast<double>(data.images.back().t_ns - t_first);
+  summary.data_s = 1e-9 * static_cast<double>(image_t_ns.back() - t_first);
   if (const auto t = estimator.firstInitializedNs()) {
     summary.initialized_at_s = 1e-9 * static_cast<double>(*t - t_first);
   }
@@ -317,8 +342,8 @@ RunSummary runOffline(const RunnerOptions& options) {
   summary.p_b_c = estimator.p_b_c();
   summary.input.imu = imu_guard.counts();
   summary.input.image = image_guard.counts();
-  summary.input.imu_malformed_rows = data.skipped_imu_rows;
-  summary.input.image_malformed_rows = data.skipped_image_rows;
+  summary.input.imu_malformed_rows = dataset->skippedImuRows();
+  summary.input.image_malformed_rows = dataset->skippedImageRows();
   summary.unreadable_images = summary.input.image_missing + summary.input.image_unreadable;
   summary.imu_out_of_order = sync.stats().imu_out_of_order + imu_guard.counts().out_of_order +
                              imu_guard.counts().duplicate;
@@ -332,6 +357,9 @@ RunSummary runOffline(const RunnerOptions& options) {
     summary.loop_closure = stat(t_loop);
     summary.loops = loop->stats().loops;
     summary.loop_keyframes = loop->stats().added;
+    summary.relocalizations_sent = estimator.relocalizationStats().requests;
+    summary.relocalizations_used = estimator.relocalizationStats().used;
+    summary.loops_refined = loop->stats().refinements;
     loop->writeResultCsv(pg_params.resultLoopPath());
   }
   if (est_params.extrinsic_mode != estimator::ExtrinsicMode::kFixed) {
@@ -398,7 +426,9 @@ std::string summaryJson(const RunSummary& s) {
     << ", \"resets\": " << in.imu.gap_resets << ", \"clock_resets\": " << in.imu.clock_resets
     << ", \"stamp_jumps\": " << in.imu.stamp_jumps << "},\n  \"imu_restarts\": " << in.imu_restarts
     << ",\n  \"image_clock_resets\": " << in.image.clock_resets << ",\n  \"loop_keyframes\": "
-    << s.loop_keyframes << ",\n  \"loops\": " << s.loops << ",\n  \"timing\": {\n";
+    << s.loop_keyframes << ",\n  \"loops\": " << s.loops << ",\n  \"relocalizations_sent\": "
+    << s.relocalizations_sent << ",\n  \"relocalizations_used\": " << s.relocalizations_used
+    << ",\n  \"loops_refined\": " << s.loops_refined << ",\n  \"timing\": {\n";
   timing("tracker", s.tracker);
   timing("preintegration", s.preintegration);
   timing("initialization", s.initialization);

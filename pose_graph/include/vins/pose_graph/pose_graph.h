@@ -191,6 +191,11 @@ class PoseGraph {
   /// unknown index or old_index >= query_index.
   void addLoop(int query_index, int old_index, const Eigen::Isometry3d& T_old_query);
 
+  /// @brief Replaces the measured relative pose of @p query_index's existing loop edge to
+  /// @p old_index (the estimator's relocalization refines the PnP value: relo_relative_pose, as the
+  /// original's updateKeyFrameLoop). Used from the next optimization on; does not request one.
+  /// Returns false when there is no such edge or the value is not finite.
+  bool refineLoop(int query_index, int old_index, const Eigen::Isometry3d& T_old_query);
   /// @brief True when a loop was added since the last snapshot().
   bool needsOptimization() const { return pending_; }
   /// @brief The problem for the current graph (empty when no component has a loop).

@@ -27,9 +27,12 @@
 #include "vins/estimator/initialization/visual_inertial_alignment.h"
 #include "vins/estimator/marginalization.h"
 #include "vins/estimator/preintegration.h"
+#include "vins/estimator/relocalization.h"
 #include "vins/feature_tracker/feature_frame.h"
 
 namespace ceres {
+class CostFunction;
+class LossFunction;
 class Problem;
 }  // namespace ceres
 
@@ -233,6 +236,20 @@ class Estimator {
   const std::optional<PoseCovariance>& newestPoseCovariance() const { return pose_covariance_; }
   const EstimatorParams& params() const { return params_; }
 
+  /// @brief Queues a verified loop for the next window solve (relocalization.h): the matched
+  /// features observed by the old keyframe become visual terms of that solve, with the old
+  /// keyframe's pose as one extra free block. Ignored (and counted) when the query frame has left
+  /// the window by then, when fewer than RelocalizationStats::kMinTerms of the matched features
+  /// are solved in the window, or while initializing. A newer request replaces a queued one.
+  void setRelocalization(const RelocalizationRequest& request);
+  /// @brief The relocalization of the last processed frame's solve (nullopt when it had none).
+  const std::optional<RelocalizationResult>& lastRelocalization() const { return last_relo_; }
+  struct RelocalizationStats {
+    static constexpr int kMinTerms = 6;  ///< fewer matched terms: the request is dropped
+    int64_t requests = 0, used = 0, query_not_in_window = 0, too_few_terms = 0, not_tracking = 0;
+  };
+  const RelocalizationStats& relocalizationStats() const { return relo_stats_; }
+
  private:
   /// One frame of the window: its state and the preintegration from the previous slot.
   struct Slot {
@@ -279,6 +296,10 @@ class Estimator {
   FailureReason detectFailure() const;
   void toParameterBlocks();
   void fromParameterBlocks();
+  /// Adds the queued relocalization's block and terms to @p problem; returns the query frame's
+  /// window slot (-1: none added, the request dropped and counted).
+  int addRelocalizationTerms(ceres::Problem* problem, ceres::LossFunction* loss,
+                             std::vector<std::shared_ptr<const ceres::CostFunction>>* keep);
   std::vector<Eigen::Matrix3d> windowRotations() const;
   std::vector<Eigen::Vector3d> windowPositions() const;
   /// World position of a solved track (anchored in its start frame).
@@ -333,6 +354,14 @@ class Estimator {
   FrameTimings timings_;
   std::vector<Eigen::Vector3d> marginalized_points_;
   std::optional<PoseCovariance> pose_covariance_;
+  // Relocalization: the queued request, the old keyframe's pose block during its solve, the
+  // window slot of its query frame there (-1: none), and the result.
+  std::optional<RelocalizationRequest> pending_relo_;
+  std::array<double, 7> para_relo_pose_{};
+  int relo_slot_ = -1;
+  int relo_terms_ = 0;
+  std::optional<RelocalizationResult> last_relo_;
+  RelocalizationStats relo_stats_;
 };
 
 }  // namespace vins::estimator

@@ -14,7 +14,7 @@ namespace vins::runner {
 
 struct RunnerOptions {
   std::string config_path;   ///< a VINS-Mono style config
-  std::string dataset_path;  ///< a folder holding mav0/ (EuRoC ASL)
+  std::string dataset_path;  ///< a folder holding mav0/ (EuRoC ASL), or a ROS bag (ROS builds)
   std::string out_dir;       ///< overrides the config's output_path when not empty
   bool progress = false;     ///< a progress bar on stderr
   /// Stop each window solve at the config's max_solver_time (wall time), as the nodes do. Off by
@@ -39,10 +39,10 @@ struct TimingStat {
 struct InputFaults {
   estimator::ImuGuardCounts imu;    ///< ImuGuard (imu_guard.h)
   tracker::ImageGuardCounts image;  ///< ImageGuard (image_guard.h)
-  int64_t imu_malformed_rows = 0;   ///< imu0/data.csv rows that do not parse
-  int64_t image_malformed_rows = 0; ///< cam0/data.csv rows that do not parse
+  int64_t imu_malformed_rows = 0;   ///< imu0/data.csv rows (bag: messages) that do not parse
+  int64_t image_malformed_rows = 0; ///< cam0/data.csv rows (bag: messages) that do not parse
   int64_t image_missing = 0;        ///< listed image files that do not exist
-  int64_t image_unreadable = 0;     ///< image files that exist but do not decode
+  int64_t image_unreadable = 0;     ///< images that do not decode (bag: or another encoding)
   int64_t frames_in_imu_gap = 0;    ///< frames waiting for IMU at a restart (never integrated)
   int imu_restarts = 0;             ///< re-initializations after a long IMU gap or a clock reset
 };
@@ -63,6 +63,9 @@ struct RunSummary {
   TimingStat tracker, preintegration, optimization, marginalization, initialization;
   TimingStat loop_closure;  ///< per keyframe: description, detection, optimization
   int64_t loops = 0, loop_keyframes = 0;  ///< with loop_closure 1
+  /// With fast_relocalization 1: loops sent to the estimator, used in a window solve, and loop
+  /// edges refined by the result (relo_relative_pose).
+  int64_t relocalizations_sent = 0, relocalizations_used = 0, loops_refined = 0;
   int64_t skipped_imu_rows = 0, unreadable_images = 0, imu_out_of_order = 0, frames_before_imu = 0;
   InputFaults input;  ///< every drop, by kind
   std::string result_path;
