@@ -29,3 +29,6 @@ vins_add_gtest(vins_estimator_relocalization_test SOURCES test_estimator_relocal
 # The estimator's map outputs (keyframe_point, history_cloud) against the generated walls.
 vins_add_gtest(vins_estimator_outputs_test SOURCES test_estimator_outputs.cpp
   LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)
+# Issue #5: rolling shutter end to end (features read row by row on generated data).
+vins_add_gtest(vins_estimator_rolling_shutter_test SOURCES test_estimator_rolling_shutter.cpp
+  LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)

@@ -39,6 +39,15 @@ struct SimRunOptions {
   double td_true_s = 0.0;
   bool exact_velocity = false;  ///< true image velocities instead of the tracker's estimate
   bool first_order_velocity = false;  ///< the original's velocity, sharing the current noise  ///< images stamped this much early: stamp + td = true (IMU) time
+  /// Rolling-shutter readout time [s] (`rolling_shutter_tr`); 0: global shutter, every feature at
+  /// the frame's time. The convention of the estimator's ProjectionTdFactor (and of VINS-Mono's
+  /// projection_td_factor, and of the sequence generator's renderer): the frame's true (IMU-clock)
+  /// time t = stamp + td is the time of the middle row, and row v (of the 480) is read at
+  /// t + tr (v - rows/2) / rows, so the first row tr/2 earlier and the last one tr/2 later. Each
+  /// landmark is projected with the camera pose at its own row's time (a fixed-point iteration,
+  /// the row depending on the projection); the pixel noise is added afterwards, so the row time
+  /// is that of the true row.
+  double rolling_shutter_tr_s = 0.0;
   double accel_random_walk = 3.0e-3;  ///< EuRoC's ADIS16448 datasheet values by default
   double gyro_random_walk = 1.9393e-05;
   Eigen::Vector3d initial_gyro_bias = Eigen::Vector3d(0.003, -0.002, 0.001);
@@ -89,6 +98,16 @@ struct SimRunResult {
                                                imu_gyro_bias.size() - 1)];
   }
 };
+
+/// Position + yaw ATE [m] of a run's tracked frames against the ground truth.
+inline double ateOf(const SimRunResult& run) {
+  std::vector<Eigen::Vector3d> est, gt;
+  for (std::size_t i = 0; i < run.estimates.size(); ++i) {
+    est.push_back(run.estimates[i].p_w_b);
+    gt.push_back(run.truth[i].p_w_b);
+  }
+  return ateRmsePosYaw(est, gt);
+}
 
 /// The estimator's parameters for the harness: the EuRoC cam0 extrinsic, g = 9.81 (the
 /// generator's), the stock VINS-Mono noise and solver settings.
@@ -159,6 +178,7 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
   const Eigen::Isometry3d T_b_c = vins::sim::eurocCam0TBodyCamera();
   std::normal_distribution<double> pixel_noise(0.0, o.pixel_noise_px);
   const double f = 460.0, cx = 376.0, cy = 240.0;
+  const double rows = 480.0;  // v in [0, 479]; the estimator's image_height_px default
 
   // Solves bounded by max_num_iterations only, never by wall time: the results must not depend
   // on the machine's load (a sanitizer build runs 3-5 times slower; so does a busy CI machine).
@@ -178,7 +198,8 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
   int64_t prev_frame_ns = traj.start_ns;
   vins::estimator::MeasurementSynchronizer sync;
   const int64_t td_ns = static_cast<int64_t>(std::llround(o.td_true_s * 1e9));
-  const int64_t guard_ns = std::abs(td_ns) + 100'000'000;
+  const int64_t rs_half_ns = static_cast<int64_t>(std::llround(0.5 * o.rolling_shutter_tr_s * 1e9));
+  const int64_t guard_ns = std::abs(td_ns) + rs_half_ns + 100'000'000;
   for (int64_t t = traj.start_ns + guard_ns; t <= end_ns - guard_ns; t += period) {
     // The IMU up to a little past the frame (the synchronizer cuts it at stamp + td estimate).
     while (imu_index < imu.measured.size() && imu.measured[imu_index].t_ns <= t + guard_ns) {
@@ -189,11 +210,34 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
     }
     const vins::sim::TrajectoryState truth = traj.spline.evaluateNs(t);
     const Eigen::Isometry3d T_c_w = (bodyPose(truth) * T_b_c).inverse();
+    // Landmark i in the camera at the time its row is read (at t for a global shutter); *t_obs_ns
+    // receives that time.
+    const auto observe = [&](std::size_t i, int64_t* t_obs_ns) -> Eigen::Vector3d {
+      *t_obs_ns = t;
+      const Eigen::Vector3d X_mid = T_c_w * landmarks[i];
+      if (o.rolling_shutter_tr_s <= 0.0) return X_mid;
+      // Far outside the view (the readout moves a point by tens of pixels at most): no iteration.
+      if (X_mid.z() < 0.1) return X_mid;
+      const double u_mid = f * X_mid.x() / X_mid.z() + cx, v_mid = f * X_mid.y() / X_mid.z() + cy;
+      if (u_mid < -200 || u_mid > 951 || v_mid < -200 || v_mid > 679) return X_mid;
+      Eigen::Vector3d X = X_mid;
+      // t(v) = t + tr (v - rows/2) / rows; v(t) from the projection at t: |dv/dt| tr / rows is
+      // ~0.06 at 2 rad/s and tr = 30 ms, so three iterations leave far below 1e-3 px.
+      for (int iter = 0; iter < 3; ++iter) {
+        const double v_row = std::clamp(f * X.y() / X.z() + cy, 0.0, rows - 1.0);
+        *t_obs_ns = t + static_cast<int64_t>(
+                            std::llround(o.rolling_shutter_tr_s * (v_row - 0.5 * rows) / rows * 1e9));
+        X = (bodyPose(traj.spline.evaluateNs(*t_obs_ns)) * T_b_c).inverse() * landmarks[i];
+        if (X.z() < 0.1) return X;
+      }
+      return X;
+    };
     vins::tracker::FeatureFrame frame;
     frame.t_ns = t - td_ns;
     std::vector<std::pair<double, int64_t>> visible;
     for (std::size_t i = 0; i < landmarks.size(); ++i) {
-      const Eigen::Vector3d X = T_c_w * landmarks[i];
+      int64_t t_obs_ns = t;
+      const Eigen::Vector3d X = observe(i, &t_obs_ns);
       if (X.z() < 0.3) continue;
       const double u = f * X.x() / X.z() + cx, v = f * X.y() / X.z() + cy;
       if (u < 0 || u > 751 || v < 0 || v > 479) continue;
@@ -206,7 +250,8 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
     std::map<int64_t, int> next_count;
     std::map<int64_t, Eigen::Vector2d> next_xy;
     for (const auto& [neg_count, id] : visible) {
-      const Eigen::Vector3d X = T_c_w * landmarks[static_cast<std::size_t>(id)];
+      int64_t t_obs_ns = t;
+      const Eigen::Vector3d X = observe(static_cast<std::size_t>(id), &t_obs_ns);
       const double u = f * X.x() / X.z() + cx + pixel_noise(rng);
       const double v = f * X.y() / X.z() + cy + pixel_noise(rng);
       vins::tracker::FeaturePoint p;
@@ -215,13 +260,14 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
       p.xyz = Eigen::Vector3d((u - cx) / f, (v - cy) / f, 1.0);
       p.track_count = track_count.count(id) ? track_count[id] + 1 : 1;
       if (o.exact_velocity) {
-        // d(x/z, y/z)/dt of the true projection by a central difference over +-1 ms.
+        // d(x/z, y/z)/dt of the true projection by a central difference over +-1 ms (about the
+        // feature's row time; the row held fixed).
         const auto project = [&](int64_t tt) {
           const Eigen::Vector3d Xc =
               (bodyPose(traj.spline.evaluateNs(tt)) * T_b_c).inverse() * landmarks[static_cast<std::size_t>(id)];
           return Eigen::Vector2d(Xc.x() / Xc.z(), Xc.y() / Xc.z());
         };
-        p.velocity_per_s = (project(t + 1'000'000) - project(t - 1'000'000)) / 2e-3;
+        p.velocity_per_s = (project(t_obs_ns + 1'000'000) - project(t_obs_ns - 1'000'000)) / 2e-3;
       } else if (last_xy.count(id)) {
         const double h = 1e-9 * static_cast<double>(t - prev_frame_ns);
         // As the tracker: the previous interval's velocity when there is one.

@@ -1,11 +1,13 @@
 // Failure detection, reset and re-initialization (issue #6) on generated features and IMU with
-// injected faults: an accelerometer bias jump, a gross IMU fault, a tracker restart after a
-// data gap, frames without features; and the rotation calibration (estimate_extrinsic 2) from a
+// injected faults: an accelerometer bias jump, a gross IMU fault, a 10 m position jump in the
+// IMU, a tracker restart after a data gap, frames without features, a burst of garbage features;
+// and the rotation calibration (estimate_extrinsic 2) from a
 // wrong guess, through the Estimator.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <iostream>
+#include <random>
 
 #include "estimator_sim_harness.h"
 #include "init_report_metrics.h"
@@ -155,6 +157,60 @@ TEST(EstimatorRecovery, FramesWithoutFeatures) {
   expectRecovery(r, d0, FailureReason::kFewFeatures, 0.0, 3.0);
   EXPECT_LT(r.resets.front().t_ns, d1);
   EXPECT_EQ(r.failures, static_cast<int>(r.resets.size()));
+}
+
+TEST(EstimatorRecovery, TenMetrePositionJumpInTheImu) {
+  // +20 m/s^2 on the accelerometer's x axis for 1 s: 10 m of phantom displacement (an IMU that
+  // reports a jump). With the original's thresholds the position-jump checks catch it. The first
+  // new window still holds the fault's last samples: its alignment passes, but its first solve
+  // leaves that IMU term far off (kImuInconsistent), so it is refused, and the next window,
+  // clean, initializes (without the gate tracking went on from the corrupted window: 1.2 m ATE).
+  vins_test::SimRunOptions o;
+  o.duration_s = 14.0;
+  const int64_t t0 = vins::sim::kPresetStartNs + 5 * kSecond, t1 = t0 + kSecond;
+  o.imu_hook = [&](ImuSample& s) {
+    if (s.t_ns >= t0 && s.t_ns < t1) s.acc_mps2.x() += 20.0;
+    return true;
+  };
+  const vins_test::SimRunResult r =
+      vins_test::runOnSimulation(vins_test::simEstimatorParams(), EstimatorOptions{}, o);
+  printRun(r, "10 m IMU position jump");
+  ASSERT_FALSE(r.resets.empty());
+  const FailureReason first = r.resets.front().reason;
+  EXPECT_TRUE(first == FailureReason::kLargeTranslation ||
+              first == FailureReason::kLargeZTranslation || first == FailureReason::kLargeAccBias)
+      << failureReasonName(first);
+  expectRecovery(r, t0, first, 0.0, at(t1) - at(t0) + 3.0);
+  ASSERT_GE(r.initializations.size(), 2u);
+  EXPECT_GE(r.initializations[1].rejection_counts.count(InitRejection::kImuInconsistent), 1u);
+}
+
+TEST(EstimatorRecovery, BurstOfGarbageFeatures) {
+  // Half a second (5 frames) of garbage: every point at a random pixel under a new id (a tracker
+  // gone wrong). Nothing is tracked from the previous frame: kFewFeatures on the first, then a
+  // new initialization once the real features are back.
+  vins_test::SimRunOptions o;
+  o.duration_s = 14.0;
+  const int64_t d0 = vins::sim::kPresetStartNs + 6 * kSecond, d1 = d0 + 500'000'000;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 751.0), v(0.0, 479.0);
+  int64_t next_id = 10'000'000;
+  o.frame_hook = [&](tracker::FeatureFrame& f) {
+    if (f.t_ns < d0 || f.t_ns >= d1) return true;
+    for (tracker::FeaturePoint& p : f.points) {
+      p.id = next_id++;
+      p.uv_px = Eigen::Vector2d(u(rng), v(rng));
+      p.xyz = Eigen::Vector3d((p.uv_px.x() - 376.0) / 460.0, (p.uv_px.y() - 240.0) / 460.0, 1.0);
+      p.velocity_per_s.setZero();
+      p.track_count = 1;
+    }
+    return true;
+  };
+  const vins_test::SimRunResult r =
+      vins_test::runOnSimulation(vins_test::simEstimatorParams(), EstimatorOptions{}, o);
+  printRun(r, "burst of garbage features");
+  expectRecovery(r, d0, FailureReason::kFewFeatures, 0.0, 3.0);
+  EXPECT_LT(r.resets.front().t_ns, d1);
 }
 
 TEST(EstimatorRecovery, ExtrinsicRotationCalibratedBeforeInitialization) {

@@ -23,15 +23,6 @@ using vins::estimator::Estimator;
 using vins::estimator::RelocalizationRequest;
 using vins::estimator::RelocalizationResult;
 
-double ate(const vins_test::SimRunResult& run) {
-  std::vector<Eigen::Vector3d> est, gt;
-  for (std::size_t i = 0; i < run.estimates.size(); ++i) {
-    est.push_back(run.estimates[i].p_w_b);
-    gt.push_back(run.truth[i].p_w_b);
-  }
-  return vins_test::ateRmsePosYaw(est, gt);
-}
-
 double angleDeg(const Eigen::Matrix3d& R) {
   return Eigen::AngleAxisd(R).angle() * 180.0 / M_PI;
 }
@@ -309,8 +300,8 @@ TEST(EstimatorRelocalization, DoesNotDegradeTheOdometry) {
   const vins_test::SimRunResult without =
       vins_test::runOnSimulation(vins_test::simEstimatorParams(), {}, o);
   ASSERT_TRUE(record.result.has_value());
-  const double ate_with = ate(with);
-  const double ate_without = ate(without);
+  const double ate_with = vins_test::ateOf(with);
+  const double ate_without = vins_test::ateOf(without);
   std::printf("ATE (4-DOF) with one relocalization %.4f m, without %.4f m\n", ate_with,
               ate_without);
   EXPECT_EQ(with.failures, 0);

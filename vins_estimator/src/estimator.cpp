@@ -90,12 +90,15 @@ void Estimator::reset() {
 void Estimator::processImu(double dt_s, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr) {
   Slot& s = slots_[static_cast<std::size_t>(frame_count_)];
   if (!s.pre) s.pre = std::make_shared<Preintegration>(acc_0_, gyr_0_, s.ba, s.bg, noise_);
-  if (!pre_since_last_frame_) {
+  // The per-frame preintegration of the initialization frames, only while initializing (it keeps
+  // its samples: kept while tracking it grew without bound, as init_frames_ did).
+  const bool initializing = status_ == Status::kInitializing;
+  if (initializing && !pre_since_last_frame_) {
     pre_since_last_frame_ = std::make_shared<Preintegration>(acc_0_, gyr_0_, s.ba, s.bg, noise_);
   }
   if (frame_count_ != 0) {
     s.pre->push(dt_s, acc, gyr);
-    pre_since_last_frame_->push(dt_s, acc, gyr);
+    if (initializing) pre_since_last_frame_->push(dt_s, acc, gyr);
     // Midpoint propagation of the newest state: the prediction the optimization starts from
     // (seed 000 eq. 7, in the world frame).
     const Eigen::Vector3d a0 = s.R * (acc_0_ - s.ba) + g_w_;
@@ -144,7 +147,9 @@ void Estimator::processFrame(const tracker::FeatureFrame& frame, const std::vect
   if (pending_init_.initializing_since_ns == 0) pending_init_.initializing_since_ns = frame.t_ns;
   marginalization_ = features_.addFrame(frame_count_, frame, td_s_) ? Marginalization::kOld
                                                                      : Marginalization::kSecondNew;
-  addInitFrame(frame);
+  // Every frame while initializing, for the alignment (the original keeps all_image_frame while
+  // tracking too, and erases it as the window slides; here nothing is kept once tracking).
+  if (status_ == Status::kInitializing) addInitFrame(frame);
 
   if (extrinsic_mode_ == ExtrinsicMode::kCalibrate && frame_count_ != 0 && newest.pre) {
     Eigen::Matrix3d R_b_c;
@@ -169,9 +174,22 @@ void Estimator::processFrame(const tracker::FeatureFrame& frame, const std::vect
       }
       if (ok) {
         status_ = Status::kTracking;
-        if (!first_initialized_ns_) first_initialized_ns_ = frame.t_ns;
         init_frames_.clear();
         solveOdometry();
+        if (options_.max_init_imu_chi2 > 0.0 && last_max_imu_chi2_ > options_.max_init_imu_chi2) {
+          // The aligned window does not survive its first solve: start over, keeping the tries.
+          std::cerr << "vins_estimator: initialization rejected after the first solve: an IMU "
+                       "term keeps a squared residual of "
+                    << last_max_imu_chi2_ << " (the IMU disagrees with the images)\n";
+          rejectInit(InitRejection::kImuInconsistent,
+                     "max IMU chi2 " + std::to_string(last_max_imu_chi2_));
+          InitializationReport tries = std::move(pending_init_);
+          reset();
+          pending_init_ = std::move(tries);
+          return;
+        }
+        if (!first_initialized_ns_) first_initialized_ns_ = frame.t_ns;
+        pending_init_.first_solve_max_imu_chi2 = last_max_imu_chi2_;
         finishInitializationReport();
         slideWindow();
         features_.removeFailures();

@@ -52,6 +52,10 @@ const char* initRejectionName(InitRejection reason) {
       return "scale_uncertain";
     case InitRejection::kExternalDeclined:
       return "external_declined";
+    case InitRejection::kImuInconsistent:
+      return "imu_inconsistent";
+    case InitRejection::kGyroBiasImplausible:
+      return "gyro_bias_implausible";
   }
   return "?";
 }
@@ -238,6 +242,11 @@ bool Estimator::visualInitialAlign() {
   }
   Eigen::Vector3d bg;
   if (!solveGyroscopeBias(frames, &bg)) return rejectInit(InitRejection::kGyroBiasFailed);
+  if (options_.max_init_gyro_bias > 0.0 && bg.norm() > options_.max_init_gyro_bias) {
+    // No MEMS gyroscope is this far off: the SfM's rotations are wrong (the original goes on).
+    return rejectInit(InitRejection::kGyroBiasImplausible,
+                      "|bg| " + std::to_string(bg.norm()) + " rad/s");
+  }
   for (auto& [t_ns, f] : init_frames_) f.pre->repropagate(Eigen::Vector3d::Zero(), bg);
   const AlignmentResult aligned =
       linearAlignment(frames, p_b_c_, params_.g_norm, options_.alignment_formulation);

@@ -3,7 +3,9 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <unordered_map>
 
@@ -216,12 +218,14 @@ void Estimator::optimize() {
     problem.AddResidualBlock(const_cast<MarginalizationFactor*>(factor.get()), nullptr,
                              prior_->parameter_blocks);
   }
+  std::vector<std::pair<std::shared_ptr<const ImuFactor>, std::size_t>> imu_terms;
   for (int i = 0; i < window_size_; ++i) {
     const std::size_t j = static_cast<std::size_t>(i + 1);
     const std::shared_ptr<Preintegration>& pre = slots_[j].pre;
     if (!pre || pre->sumDt() > kMaxImuFactorSpanS) continue;
     auto factor = std::make_shared<ImuFactor>(pre, g_w_);
     keep.push_back(factor);
+    imu_terms.push_back({factor, j});
     problem.AddResidualBlock(const_cast<ImuFactor*>(factor.get()), nullptr,
                              para_pose_[j - 1].data(), para_speed_bias_[j - 1].data(),
                              para_pose_[j].data(), para_speed_bias_[j].data());
@@ -263,6 +267,18 @@ void Estimator::optimize() {
   options.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
+  // How far the solved window leaves its worst IMU term (the initialization's consistency gate).
+  last_max_imu_chi2_ = 0.0;
+  for (const auto& [factor, j] : imu_terms) {
+    const double* blocks[4] = {para_pose_[j - 1].data(), para_speed_bias_[j - 1].data(),
+                               para_pose_[j].data(), para_speed_bias_[j].data()};
+    Eigen::Matrix<double, 15, 1> r;
+    if (factor->Evaluate(blocks, r.data(), nullptr) && r.allFinite()) {
+      last_max_imu_chi2_ = std::max(last_max_imu_chi2_, r.squaredNorm());
+    } else {
+      last_max_imu_chi2_ = std::numeric_limits<double>::infinity();
+    }
+  }
   Eigen::Matrix<double, 6, 6> cov_solver;
   const bool have_cov =
       options_.compute_pose_covariance && solvedPoseCovariance(&problem, &cov_solver);

@@ -72,7 +72,8 @@ void writeReport(std::ostream& o, const estimator::InitializationReport& r) {
   o << "],\n      \"scale\": " << r.scale << ",\n      \"scale_linear\": " << r.scale_linear
     << ",\n      \"gravity_norm_linear\": " << r.gravity_norm_linear
     << ",\n      \"imu_excitation\": " << r.imu_excitation
-    << ",\n      \"scale_rel_std\": " << r.scale_rel_std << ",\n      \"bg\": ";
+    << ",\n      \"scale_rel_std\": " << r.scale_rel_std
+    << ",\n      \"first_solve_max_imu_chi2\": " << r.first_solve_max_imu_chi2 << ",\n      \"bg\": ";
   writeVector(o, r.bg);
   o << ",\n      \"sfm_reference_frame\": " << r.sfm_reference_frame
     << ",\n      \"alignment_frames\": " << r.alignment_frames << ",\n      \"R_b_c\": [";

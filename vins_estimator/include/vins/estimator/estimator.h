@@ -76,6 +76,13 @@ enum class InitRejection {
   kMissingKeyframe,      ///< a window keyframe is missing among the initialization frames
   kScaleUncertain,       ///< the scale's relative std above EstimatorOptions::max_scale_rel_std
   kExternalDeclined,     ///< EstimatorOptions::external_initializer returned nullopt
+  /// After the first window solve an IMU term stays far from its measurement (whitened squared
+  /// residual above EstimatorOptions::max_init_imu_chi2): the window's IMU disagrees with its
+  /// images (a faulty IMU interval inside it), and tracking from it would be silently wrong.
+  kImuInconsistent,
+  /// The gyroscope bias solved from the SfM's rotations exceeds
+  /// EstimatorOptions::max_init_gyro_bias: those rotations are wrong.
+  kGyroBiasImplausible,
 };
 const char* initRejectionName(InitRejection reason);
 
@@ -105,6 +112,9 @@ struct InitializationReport {
   double gravity_norm_linear = 0.0;   ///< |g_c0| of the linear solution [m/s^2]
   double imu_excitation = 0.0;        ///< [m/s^2], see imuExcitation()
   double scale_rel_std = 0.0;         ///< AlignmentResult::scale_rel_std
+  /// Largest whitened squared residual of an IMU term after the first window solve (15 values
+  /// per term: about 15-30 on consistent data).
+  double first_solve_max_imu_chi2 = 0.0;
   Eigen::Vector3d bg = Eigen::Vector3d::Zero();  ///< gyroscope bias of the alignment [rad/s]
   int sfm_reference_frame = -1;                  ///< window slot l of the SfM
   int alignment_frames = 0;  ///< frames of the alignment (keyframes and the others)
@@ -133,6 +143,14 @@ struct EstimatorOptions {
   /// 0.1-0.5 px, scale errors of -3 % to -66 % became -1 % to -19 %); on the rendered sequences
   /// both give the same tracking. The default stays the original's.
   ScaleFormulation alignment_formulation = ScaleFormulation::kScale;
+  /// An initialization whose first window solve leaves an IMU term with a whitened squared
+  /// residual above this is rejected (InitRejection::kImuInconsistent) and initialization starts
+  /// again; 0 disables the check (the original has none). Consistent windows stay below ~100.
+  double max_init_imu_chi2 = 1000.0;
+  /// An alignment whose gyroscope bias exceeds this [rad/s] is refused
+  /// (InitRejection::kGyroBiasImplausible; 5.7 deg/s, several times any MEMS gyroscope's); 0
+  /// disables. The failure detection's limit (FailureThresholds::max_gyr_bias) stays 1 rad/s.
+  double max_init_gyro_bias = 0.1;
   /// Ceres' time limit is max_solver_time * this when the oldest frame is marginalized (the
   /// original: 4/5, leaving time for the marginalization).
   double margin_old_time_fraction = 0.8;
@@ -360,6 +378,7 @@ class Estimator {
   std::array<double, 7> para_relo_pose_{};
   int relo_slot_ = -1;
   int relo_terms_ = 0;
+  double last_max_imu_chi2_ = 0.0;  ///< of the last window solve (see kImuInconsistent)
   std::optional<RelocalizationResult> last_relo_;
   RelocalizationStats relo_stats_;
 };
