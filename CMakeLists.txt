@@ -9,6 +9,8 @@ option(VINS_BUILD_TESTS "Build the gtest unit tests" ON)
 # and turns them OFF in the colcon build, which then builds only the ROS integration tests.
 option(VINS_BUILD_CORE_TESTS "With VINS_BUILD_TESTS: also the ROS-free unit and integration tests" ON)
 option(VINS_WERROR "Treat compiler warnings as errors" OFF)
+# With VINS_BUILD_TESTS and clang: the libFuzzer targets of test/fuzz (scripts/fuzz.sh).
+option(VINS_BUILD_FUZZERS "Build the libFuzzer targets (clang only)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

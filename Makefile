@@ -3,6 +3,8 @@
 #   make build   install what is missing, colcon build into install/
 #   make demo    build, generate the default sequence, run the nodes on its bag, evaluate
 #   make sanitize  the core under ASan + UBSan in build/asan: its ctest and vins_run (not in test)
+#   make fuzz    the libFuzzer targets (clang) in build/fuzz, FUZZ_SECONDS (60) each (not in test)
+#   make long    30 min of loops through vins_run (memory, resets, pose graph), then fuzz (not in test)
 # Debian's tools come first on PATH: a pyenv python3 breaks catkin (no catkin_pkg).
 SHELL := /bin/bash
 export PATH := /usr/bin:/bin:/usr/sbin:/sbin:$(PATH)
@@ -16,12 +18,13 @@ CORE_DIR   := $(ROOT)/build/core
 COLCON_ARGS := --event-handlers console_direct+ --cmake-args -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DVINS_WERROR=ON \
   -DVINS_BUILD_TESTS=ON -DVINS_BUILD_CORE_TESTS=OFF
 
-.PHONY: all deps deps-core build build-core test test-core test-ros demo rviz-check sanitize clean help
+.PHONY: all deps deps-core build build-core test test-core test-ros demo rviz-check sanitize fuzz \
+  long clean help
 
 all: build
 
 help:
-	@sed -n '2,6p' Makefile
+	@sed -n '2,8p' Makefile
 
 deps:
 	@bash scripts/install_deps.sh
@@ -66,6 +69,17 @@ rviz-check: build
 # The core built with -fsanitize=address,undefined (gcc) in build/asan: ctest + vins_run.
 sanitize: deps-core
 	JOBS=$(JOBS) bash scripts/sanitize.sh $(ROOT)/build/asan
+
+# Config and message fuzzers under ASan + UBSan (scripts/fuzz.sh; crashes in build/fuzz/crashes/).
+fuzz:
+	@bash scripts/install_deps.sh --fuzz
+	bash scripts/fuzz.sh $(or $(FUZZ_SECONDS),60)
+
+# The long run (scripts/long_run.sh; LONG_RUN_MINUTES=3 for a quick check), then the fuzzers
+# (FUZZ_SECONDS per target, 300 there).
+long: build-core
+	@bash scripts/install_deps.sh --fuzz
+	bash scripts/long_run.sh
 
 clean:
 	rm -rf build/core build/vins install log

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs what building and testing `vins` needs on Debian 12, and nothing that is already there.
 #
-#   scripts/install_deps.sh [--core-only] [--viewer] [--venv DIR]
-#   (--viewer adds rviz, Xvfb and ImageMagick for make rviz-check)
+#   scripts/install_deps.sh [--core-only] [--viewer] [--fuzz] [--venv DIR]
+#   (--viewer adds rviz, Xvfb and ImageMagick for make rviz-check; --fuzz adds clang and its
+#   libFuzzer and sanitizer runtimes for make fuzz / make long: CI needs neither)
 #
 # Idempotent: a package already installed is skipped, and apt is not touched at all when nothing
 # is missing. Works as root or through sudo. Python tools from PyPI (evo, used by the evaluation)
@@ -14,12 +15,14 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv_dir="${here}/build/venv"
 core_only=0
 viewer=0
+fuzz=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --core-only) core_only=1 ;;
     --viewer) viewer=1 ;;
+    --fuzz) fuzz=1 ;;
     --venv) venv_dir="$2"; shift ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) echo "install_deps.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
   shift
@@ -47,6 +50,8 @@ ros_pkgs=(
 pkgs=("${core_pkgs[@]}")
 [[ $core_only -eq 1 ]] || pkgs+=("${ros_pkgs[@]}")
 if [[ $viewer -eq 1 ]]; then pkgs+=(rviz xvfb imagemagick); fi
+# Debian's clang does not pull in compiler-rt (libclang_rt.fuzzer, .asan, .ubsan): add it.
+if [[ $fuzz -eq 1 ]]; then pkgs+=(clang libclang-rt-14-dev); fi
 
 missing=()
 for p in "${pkgs[@]}"; do

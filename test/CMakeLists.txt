@@ -5,12 +5,14 @@ set(VINS_PYTHON "${PROJECT_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH
 # Always: the test libraries and the sequence generator (installed: `make demo` and the ROS tests
 # use `rosrun vins vins_sim_generate`). The ROS-free tests only with VINS_BUILD_CORE_TESTS (the
 # colcon build of `make test` turns them off: the plain build has built and run them already);
-# feature_tracker/ and faults/ also hold ROS tests, which their files register in ROS builds.
+# feature_tracker/, faults/ and fuzz/ also hold ROS tests, which their files register in ROS builds
+# (fuzz/ also the libFuzzer targets, with VINS_BUILD_FUZZERS).
 add_subdirectory(common)
 add_subdirectory(render)
 add_subdirectory(sim)
 add_subdirectory(feature_tracker)
 add_subdirectory(faults)
+add_subdirectory(fuzz)
 if(VINS_BUILD_CORE_TESTS)
   add_test(NAME core_is_ros_free
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR})

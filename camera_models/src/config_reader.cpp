@@ -226,6 +226,17 @@ Eigen::MatrixXd ConfigReader::getMatrix(const std::string& key, int rows, int co
   Eigen::MatrixXd out(rows, cols);
   std::vector<double> values;
   if (node.isMap()) {
+    // cv::read allocates rows x cols before it looks at the data, so the shape is checked first
+    // (a malformed `rows` made it ask for 48 GB: test/fuzz/regressions/fuzz_config/).
+    const cv::FileNode n_rows = node["rows"], n_cols = node["cols"];
+    if (!n_rows.isInt() || !n_cols.isInt()) {
+      throw error(key, "expected a " + shape + " !!opencv-matrix (integer rows and cols)");
+    }
+    if (static_cast<int>(n_rows) != rows || static_cast<int>(n_cols) != cols) {
+      throw error(key, "expected a " + shape + " matrix, got " +
+                           std::to_string(static_cast<int>(n_rows)) + "x" +
+                           std::to_string(static_cast<int>(n_cols)));
+    }
     cv::Mat m;
     try {
       node >> m;

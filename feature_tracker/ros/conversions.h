@@ -26,7 +26,8 @@ sensor_msgs::PointCloud toFeatureCloud(const FeatureFrame& frame,
                                        const std_msgs::Header& image_header);
 
 /// @brief The image as mono8: mono8 and 8UC1 are shared without copy, bgr8/rgb8 (and bgra8/rgba8)
-/// converted. Any other encoding gives an empty Mat and a reason in @p error.
+/// converted. Any other encoding, or a layout that does not match the data (step, size), gives an
+/// empty Mat and a reason in @p error.
 cv::Mat toMono8(const sensor_msgs::ImageConstPtr& msg, std::string* error);
 
 }  // namespace vins::tracker::ros_conversions

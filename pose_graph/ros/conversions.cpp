@@ -8,9 +8,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "vins/common/image_layout.h"
+
 namespace vins::pose_graph::ros_conversions {
 
 namespace enc = sensor_msgs::image_encodings;
+
 
 std::int64_t stampNs(const std_msgs::Header& header) {
   return static_cast<std::int64_t>(header.stamp.sec) * 1'000'000'000LL +
@@ -81,16 +84,27 @@ std::optional<std::vector<KeyframePoint>> fromKeyframePoints(const sensor_msgs::
 
 cv::Mat toMono8(const sensor_msgs::ImageConstPtr& msg, std::string* error) {
   const std::string& e = msg->encoding;
-  try {
-    if (e == enc::MONO8 || e == enc::TYPE_8UC1) return cv_bridge::toCvShare(msg, e)->image;
-    if (e == enc::BGR8 || e == enc::RGB8 || e == enc::BGRA8 || e == enc::RGBA8) {
-      return cv_bridge::toCvCopy(msg, enc::MONO8)->image;
-    }
-  } catch (const cv_bridge::Exception& ex) {
-    *error = std::string("cv_bridge: ") + ex.what();
+  const bool mono = e == enc::MONO8 || e == enc::TYPE_8UC1;
+  const bool rgb = e == enc::BGR8 || e == enc::RGB8;
+  if (!mono && !rgb && e != enc::BGRA8 && e != enc::RGBA8) {
+    *error = "unsupported encoding '" + e + "' (expected mono8, bgr8 or rgb8)";
     return cv::Mat();
   }
-  *error = "unsupported encoding '" + e + "' (expected mono8, bgr8 or rgb8)";
+  const std::string malformed = vins::common::imageLayoutProblem(
+      msg->width, msg->height, msg->step, msg->data.size(), mono ? 1 : rgb ? 3 : 4);
+  if (!malformed.empty()) {
+    *error = malformed;
+    return cv::Mat();
+  }
+  try {
+    // 8UC1 carries no colour meaning; take it as mono8 like the original does.
+    if (mono) return cv_bridge::toCvShare(msg, e)->image;
+    return cv_bridge::toCvCopy(msg, enc::MONO8)->image;
+  } catch (const cv_bridge::Exception& ex) {
+    *error = std::string("cv_bridge: ") + ex.what();
+  } catch (const cv::Exception& ex) {
+    *error = std::string("OpenCV: ") + ex.what();
+  }
   return cv::Mat();
 }
 

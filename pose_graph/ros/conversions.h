@@ -58,7 +58,8 @@ std::optional<std::vector<KeyframePoint>> fromKeyframePoints(const sensor_msgs::
                                                              std::string* error);
 
 /// @brief An image as 8-bit grayscale (mono8 / 8UC1 shared, bgr8 / rgb8 / bgra8 / rgba8
-/// converted); empty with a reason in @p error otherwise.
+/// converted); empty with a reason in @p error otherwise, or when the layout does not match the
+/// data (step, size).
 cv::Mat toMono8(const sensor_msgs::ImageConstPtr& msg, std::string* error);
 
 /// @brief The `match_points` message of a loop (layout in the file comment).

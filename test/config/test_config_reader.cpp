@@ -142,6 +142,27 @@ TEST_F(ConfigReaderTest, ErrorsNameFileKeyAndExpectation) {
       << string_for_number;
 }
 
+// The shape of an !!opencv-matrix is checked before OpenCV allocates it (fuzz_config made it
+// allocate 48 GB for a `rows` of ".").
+TEST_F(ConfigReaderTest, ChecksTheMatrixShapeBeforeReadingIt) {
+  const vins::ConfigReader r(write(R"(%YAML:1.0
+dot_rows: !!opencv-matrix
+   rows: .
+   cols: 3
+   dt: d
+   data: [1, 0, 0, 0, 1, 0, 0, 0, 1]
+huge_rows: !!opencv-matrix
+   rows: 2000000000
+   cols: 3
+   dt: d
+   data: [1, 0, 0]
+)"));
+  const std::string dot = errorOf([&] { r.getMatrix("dot_rows", 3, 3); });
+  EXPECT_NE(dot.find("integer rows and cols"), std::string::npos) << dot;
+  const std::string huge = errorOf([&] { r.getMatrix("huge_rows", 3, 3); });
+  EXPECT_NE(huge.find("expected a 3x3 matrix, got 2000000000x3"), std::string::npos) << huge;
+}
+
 TEST_F(ConfigReaderTest, RejectsUnreadableFiles) {
   const std::string none = errorOf([&] { vins::ConfigReader r((dir_ / "absent.yaml").string()); });
   EXPECT_NE(none.find("does not exist"), std::string::npos) << none;

@@ -44,6 +44,8 @@ TEST_P(SimProceduralPreset, InsideTheHallAndMovingFromTheStart) {
   } else if (name == "loop") {
     EXPECT_GE(duration, 60.0);
     EXPECT_LE(duration, 90.0);
+  } else if (name == "loop_long") {
+    EXPECT_NEAR(duration, 1800.0, 1e-9);
   } else if (name == "fast") {
     EXPECT_GT(vmax, 2.3);
     EXPECT_LT(vmax, 2.8);
@@ -54,7 +56,8 @@ TEST_P(SimProceduralPreset, InsideTheHallAndMovingFromTheStart) {
 
 INSTANTIATE_TEST_SUITE_P(
     SimPresets, SimProceduralPreset,
-    ::testing::Combine(::testing::Values("short", "loop", "fast"), ::testing::Values(1u, 2u, 3u)),
+    ::testing::Combine(::testing::Values("short", "loop", "loop_long", "fast"),
+                       ::testing::Values(1u, 2u, 3u)),
     [](const auto& info) {
       return std::get<0>(info.param) + "_seed" + std::to_string(std::get<1>(info.param));
     });

@@ -264,7 +264,9 @@ bool Hall::containsWithMargin(const Eigen::Vector3d& p, double tol) const {
       .all();
 }
 
-std::vector<std::string> presetNames() { return {"short", "loop", "fast", "mh01", "v101"}; }
+std::vector<std::string> presetNames() {
+  return {"short", "loop", "loop_long", "fast", "mh01", "v101"};
+}
 
 SimTrajectory makePreset(const std::string& name, uint32_t seed,
                          const std::string& shared_data_dir) {
@@ -274,6 +276,9 @@ SimTrajectory makePreset(const std::string& name, uint32_t seed,
   }
   if (name == "loop") {
     return makeProcedural(name, {75.0, true, 25.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.08}, seed);
+  }
+  if (name == "loop_long") {  // the long run (scripts/long_run.sh): 72 laps, --duration cuts it
+    return makeProcedural(name, {1800.0, true, 25.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.08}, seed);
   }
   if (name == "fast") {
     return makeProcedural(name, {40.0, false, 0.0, 0.08, 0.30, 0.08, 0.30, 2.5, 2.0, 0.0, 0.06},

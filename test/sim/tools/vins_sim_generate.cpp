@@ -21,7 +21,7 @@
 namespace {
 
 void usage(std::ostream& os) {
-  os << "usage: vins_sim_generate --preset short|loop|fast|mh01|v101 --out DIR [options]\n"
+  os << "usage: vins_sim_generate --preset short|loop|loop_long|fast|mh01|v101 --out DIR [options]\n"
         "  --seed N              motion, scene, noise (default 1)\n"
         "  --duration S          cut the preset after S seconds\n"
         "  --lens pinhole|kb|mei camera model (default pinhole: EuRoC cam0)\n"

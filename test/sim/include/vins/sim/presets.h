@@ -7,6 +7,7 @@
 /// | ----- | ---- |
 /// | short | ~20 s, moderate (peak ~1.2 m/s, ~1 rad/s) |
 /// | loop  | 75 s: 3 laps of one 25 s closed path (+ slow drift < 0.3 m), revisits places |
+/// | loop_long | 30 min: 72 laps of such a path (the long run, scripts/long_run.sh) |
 /// | fast  | 40 s, aggressive like MH_04/05 (peak 2.5 m/s, 2 rad/s) |
 /// | mh01  | replay of the real MH_01_easy ground truth (euroc_gt/MH_01_easy.txt, 200 Hz) |
 /// | v101  | replay of the real V1_01_easy ground truth (euroc_gt/V1_01_easy.csv, 20 Hz) |
@@ -57,7 +58,7 @@ struct SimTrajectory {
 /// @brief First stamp of the procedural presets (2020-09-13, in the EuRoC-like 1e18 ns range).
 constexpr int64_t kPresetStartNs = 1600000000000000000LL;
 
-/// @brief "short", "loop", "fast", "mh01", "v101".
+/// @brief "short", "loop", "loop_long", "fast", "mh01", "v101".
 std::vector<std::string> presetNames();
 
 /// @brief Builds a preset. @p seed drives the procedural ones (ignored by replays);

@@ -1,0 +1,36 @@
+%YAML:1.0
+imu_topic: i
+image_topic: c
+output_path: o
+model_type: KANNALA_BRANDT
+camera_name: k
+image_width: 40
+image_height: 30
+projection_parameters: { k2: 0.01, k3: -0.002, k4: 0.0005, k5: -0.0001, mu: 20.0, mv: 20.0, u0: 20.0, v0: 15.0 }
+estimate_extrinsic: 2
+max_cnt: 10
+min_dist: 3
+freq: 20
+F_threshold: 1.0
+show_track: 1
+equalize: 1
+fisheye: 0
+max_solver_time: 0.04
+max_num_iterations: 8
+keyframe_parallax: 10.0
+acc_n: 0.08
+gyr_n: 0.004
+acc_w: 0.00004
+gyr_w: 2.0e-6
+g_norm: 9.81
+loop_closure: 1
+load_previous_pose_graph: 0
+fast_relocalization: 0
+pose_graph_save_path: p
+save_image: 1
+visualize_imu_forward: 1
+visualize_camera_size: 0.4
+estimate_td: 0
+td: 0
+rolling_shutter: 0
+rolling_shutter_tr: 0
