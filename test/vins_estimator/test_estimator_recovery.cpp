@@ -1,8 +1,8 @@
 // Failure detection, reset and re-initialization (issue #6) on generated features and IMU with
 // injected faults: an accelerometer bias jump, a gross IMU fault, a 10 m position jump in the
-// IMU, a tracker restart after a data gap, frames without features, a burst of garbage features;
-// and the rotation calibration (estimate_extrinsic 2) from a
-// wrong guess, through the Estimator.
+// IMU, a tracker restart after a data gap, frames without features, 5 textureless seconds, a
+// burst of garbage features; and the rotation calibration (estimate_extrinsic 2) from a wrong
+// guess, through the Estimator.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -211,6 +211,36 @@ TEST(EstimatorRecovery, BurstOfGarbageFeatures) {
   printRun(r, "burst of garbage features");
   expectRecovery(r, d0, FailureReason::kFewFeatures, 0.0, 3.0);
   EXPECT_LT(r.resets.front().t_ns, d1);
+}
+
+TEST(EstimatorRecovery, FiveTexturelessSeconds) {
+  // 5 s of textureless views (4.0 - 9.0 s: no feature at all, the IMU keeps coming): the first
+  // empty frame fails (kFewFeatures), nothing is tracked or initialized during the blank, and a
+  // new initialization follows once features are back.
+  vins_test::SimRunOptions o;
+  o.duration_s = 14.0;
+  const int64_t d0 = vins::sim::kPresetStartNs + 4 * kSecond, d1 = d0 + 5 * kSecond;
+  o.frame_hook = [&](tracker::FeatureFrame& f) {
+    if (f.t_ns >= d0 && f.t_ns < d1) f.points.clear();
+    return true;
+  };
+  const vins_test::SimRunResult r =
+      vins_test::runOnSimulation(vins_test::simEstimatorParams(), EstimatorOptions{}, o);
+  printRun(r, "5 s textureless");
+  ASSERT_EQ(r.resets.size(), 1u);
+  EXPECT_EQ(r.resets.front().reason, FailureReason::kFewFeatures);
+  EXPECT_LT(r.resets.front().t_ns, d0 + 200'000'000);
+  for (const vins::estimator::NavState& s : r.estimates) {
+    EXPECT_FALSE(s.t_ns >= d0 + 200'000'000 && s.t_ns < d1) << "tracked during the blank";
+  }
+  ASSERT_GE(r.initializations.size(), 2u);
+  EXPECT_GE(r.initializations[1].t_ns, d1);
+  EXPECT_LT(at(r.initializations[1].t_ns) - at(d1), 3.0);
+  std::size_t n = 0;
+  const double ate = ateFrom(r, r.initializations[1].t_ns, &n);
+  std::cout << "  after the blank: " << n << " frames, ATE " << ate << " m\n";
+  EXPECT_GT(n, 20u);
+  EXPECT_LT(ate, 0.1);
 }
 
 TEST(EstimatorRecovery, ExtrinsicRotationCalibratedBeforeInitialization) {
