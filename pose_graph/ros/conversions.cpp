@@ -14,7 +14,6 @@ namespace vins::pose_graph::ros_conversions {
 
 namespace enc = sensor_msgs::image_encodings;
 
-
 std::int64_t stampNs(const std_msgs::Header& header) {
   return static_cast<std::int64_t>(header.stamp.sec) * 1'000'000'000LL +
          static_cast<std::int64_t>(header.stamp.nsec);

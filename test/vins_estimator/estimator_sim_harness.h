@@ -109,6 +109,24 @@ inline double ateOf(const SimRunResult& run) {
   return ateRmsePosYaw(est, gt);
 }
 
+/// The true states at image stamps @p stamps_ns (each at its IMU time stamp + @p td_ns), biases
+/// zero: an EstimatorOptions::external_initializer's answer.
+inline std::vector<vins::estimator::NavState> trueStates(const vins::sim::SimTrajectory& traj,
+                                                         const std::vector<int64_t>& stamps_ns,
+                                                         int64_t td_ns = 0) {
+  std::vector<vins::estimator::NavState> states;
+  for (const int64_t stamp : stamps_ns) {
+    const vins::sim::TrajectoryState s = traj.spline.evaluateNs(stamp + td_ns);
+    vins::estimator::NavState x;
+    x.t_ns = stamp;
+    x.p_w_b = s.p_w_b;
+    x.q_w_b = s.q_w_b;
+    x.v_w = s.v_w;
+    states.push_back(x);
+  }
+  return states;
+}
+
 /// The estimator's parameters for the harness: the EuRoC cam0 extrinsic, g = 9.81 (the
 /// generator's), the stock VINS-Mono noise and solver settings.
 inline vins::estimator::EstimatorParams simEstimatorParams() {

@@ -64,17 +64,7 @@ TEST(EstimatorInitReport, ExternalInitializerTriesAreCounted) {
   EstimatorOptions opts;
   opts.external_initializer = [&](const std::vector<int64_t>& stamps) {
     if (++calls <= 2) return std::optional<std::vector<NavState>>();
-    std::vector<NavState> states;
-    for (int64_t t : stamps) {
-      const auto s = traj.spline.evaluateNs(t);
-      NavState x;
-      x.t_ns = t;
-      x.p_w_b = s.p_w_b;
-      x.q_w_b = s.q_w_b;
-      x.v_w = s.v_w;
-      states.push_back(x);
-    }
-    return std::optional<std::vector<NavState>>(states);
+    return std::optional<std::vector<NavState>>(vins_test::trueStates(traj, stamps));
   };
   const vins_test::SimRunResult r = vins_test::runOnSimulation(vins_test::simEstimatorParams(), opts, o);
   ASSERT_EQ(r.initializations.size(), 1u);

@@ -75,17 +75,7 @@ Outcome runCase(const Case& c) {
   const int64_t td_ns = static_cast<int64_t>(std::llround(c.td_true_s * 1e9));
   EstimatorOptions opts;
   opts.external_initializer = [&traj, td_ns](const std::vector<int64_t>& stamps) {
-    std::vector<NavState> states;
-    for (const int64_t stamp : stamps) {
-      const vins::sim::TrajectoryState s = traj.spline.evaluateNs(stamp + td_ns);
-      NavState x;
-      x.t_ns = stamp;
-      x.p_w_b = s.p_w_b;
-      x.q_w_b = s.q_w_b;
-      x.v_w = s.v_w;
-      states.push_back(x);
-    }
-    return std::optional<std::vector<NavState>>(states);
+    return std::optional<std::vector<NavState>>(vins_test::trueStates(traj, stamps, td_ns));
   };
   Outcome out;
   out.run = vins_test::runOnSimulation(p, opts, o);
