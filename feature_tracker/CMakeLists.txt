@@ -2,6 +2,7 @@
 add_library(vins_feature_tracker
   src/tracker_params.cpp
   src/tracker_steps.cpp
+  src/patch_refiner.cpp
   src/feature_tracker.cpp
   src/track_image.cpp
   src/image_guard.cpp

@@ -104,12 +104,13 @@ int main(int argc, char** argv) {
 
   std::printf(
       "vins_tracker_bench: %zu images %dx%d x %d passes, max_cnt %d, min_dist %d, "
-      "equalize %d, klt %dx%d / %d levels, every image published, 1 thread\n",
+      "equalize %d, klt %dx%d / %d levels, track_refinement %d, every image published, "
+      "1 thread\n",
       images.size(), images[0].cols, images[0].rows, passes, params.max_cnt, params.min_dist_px,
       params.equalize ? 1 : 0, params.klt_window_px, params.klt_window_px,
-      params.klt_pyramid_levels);
+      params.klt_pyramid_levels, params.track_refinement ? 1 : 0);
   auto bench = [&](const std::vector<cv::Mat>& imgs, const char* title) {
-    std::vector<double> eq, trk, lift, ransac, det, det_needed, total, npts, ndet;
+    std::vector<double> eq, trk, ref, lift, ransac, det, det_needed, total, npts, ndet, nre;
     for (int pass = 0; pass < passes; ++pass) {
       vins::tracker::FeatureTracker tracker(params, camera);
       for (std::size_t i = 0; i < imgs.size(); ++i) {
@@ -118,6 +119,8 @@ int main(int argc, char** argv) {
         const vins::tracker::TrackerTimings& t = tracker.lastTimings();
         eq.push_back(t.equalize_ms);
         trk.push_back(t.tracking_ms);
+        ref.push_back(t.refine_ms);
+        nre.push_back(static_cast<double>(t.reanchored));
         lift.push_back(t.lifting_ms);
         ransac.push_back(t.ransac_ms);
         det.push_back(t.detection_ms);
@@ -128,13 +131,15 @@ int main(int argc, char** argv) {
       }
     }
     std::printf(
-        "\n%s: %.1f points tracked and %.1f detected per frame, detection ran on %zu of "
-        "%zu frames\n",
-        title, stats(npts).mean, stats(ndet).mean, det_needed.size(), det.size());
+        "\n%s: %.1f points tracked, %.1f detected and %.2f re-anchored per frame, detection "
+        "ran on %zu of %zu frames\n",
+        title, stats(npts).mean, stats(ndet).mean, stats(nre).mean, det_needed.size(),
+        det.size());
     std::printf("%-34s %10s %10s %10s\n", "step [ms per frame]", "median", "p95", "mean");
     const std::pair<const char*, std::vector<double>*> rows[] = {
         {"CLAHE", &eq},
         {"tracking (pyramid + LK)", &trk},
+        {"refinement (track_refinement)", &ref},
         {"undistortion", &lift},
         {"RANSAC (F-test)", &ransac},
         {"detection (mask + Shi-Tomasi)", &det},

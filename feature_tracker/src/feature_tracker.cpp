@@ -53,6 +53,7 @@ FeatureTracker::FeatureTracker(const TrackerParams& params, camera_models::Camer
   mask_ = binarizeMask(loadFisheyeMask(params_, *camera_));
   klt_.window_px = params_.klt_window_px;
   klt_.pyramid_levels = params_.klt_pyramid_levels;
+  refine_.half_px = params_.klt_window_px / 2;
 }
 
 FeatureTracker::FeatureTracker(const TrackerParams& params, camera_models::CameraPtr camera,
@@ -66,6 +67,7 @@ FeatureTracker::FeatureTracker(const TrackerParams& params, camera_models::Camer
   mask_ = binarizeMask(mask);
   klt_.window_px = params_.klt_window_px;
   klt_.pyramid_levels = params_.klt_pyramid_levels;
+  refine_.half_px = params_.klt_window_px / 2;
 }
 
 void FeatureTracker::reset() {
@@ -107,11 +109,23 @@ FeatureFrame FeatureTracker::processImage(std::int64_t t_ns, const cv::Mat& mono
   cv::Mat image = params_.equalize ? equalizeClahe(mono8) : mono8.clone();
   timings_.equalize_ms = msSince(t0);
 
-  // 3. LK tracking and border check.
+  // The publish decision depends on the stamp only.
+  if (first) {
+    gate_.reset(t_ns);
+  } else {
+    frame.publish = gate_.shouldPublish(t_ns);
+  }
+
+  // 3. LK tracking and border check, then the refinement on published images.
   t0 = Clock::now();
   std::vector<cv::Mat> pyramid = buildKltPyramid(image, klt_);
   if (!first) trackInto(pyramid);
   timings_.tracking_ms = msSince(t0);
+  if (frame.publish && params_.track_refinement) {
+    t0 = Clock::now();
+    refineTracks(image);
+    timings_.refine_ms = msSince(t0);
+  }
 
   // 4. Lifting.
   t0 = Clock::now();
@@ -136,12 +150,7 @@ FeatureFrame FeatureTracker::processImage(std::int64_t t_ns, const cv::Mat& mono
   }
   timings_.lifting_ms = msSince(t0);
 
-  // 5. Publish decision; F-test, mask and detection on published and first images.
-  if (first) {
-    gate_.reset(t_ns);
-  } else {
-    frame.publish = gate_.shouldPublish(t_ns);
-  }
+  // 5. F-test, mask and detection on published and first images.
   if (first || frame.publish) {
     timings_.full_step = true;
     t0 = Clock::now();
@@ -210,6 +219,43 @@ void FeatureTracker::trackInto(const std::vector<cv::Mat>& pyramid) {
   tracks_.swap(kept);
 }
 
+void FeatureTracker::anchorTemplate(const cv::Mat& image, Track* tr) const {
+  std::optional<PatchTemplate> tpl = makePatchTemplate(image, tr->uv_px, refine_.half_px);
+  tr->patch = tpl ? std::make_shared<const PatchTemplate>(std::move(*tpl)) : nullptr;
+  tr->warp = AffineWarp{};
+  tr->warp.t_px = Eigen::Vector2d(tr->uv_px.x, tr->uv_px.y);
+}
+
+void FeatureTracker::refineTracks(const cv::Mat& image) {
+  std::vector<Track> kept;
+  kept.reserve(tracks_.size());
+  for (Track& tr : tracks_) {
+    if (tr.patch) {
+      AffineWarp start = tr.warp;
+      start.t_px = Eigen::Vector2d(tr.uv_px.x, tr.uv_px.y);
+      const PatchRefineResult r = refinePatch(image, *tr.patch, start, refine_);
+      if (r.status == RefineStatus::kOk) {
+        tr.warp = r.warp;
+        tr.uv_px = cv::Point2f(static_cast<float>(r.warp.t_px.x()),
+                               static_cast<float>(r.warp.t_px.y()));
+        ++timings_.refined;
+      } else {
+        anchorTemplate(image, &tr);
+        ++timings_.reanchored;
+      }
+    } else {
+      anchorTemplate(image, &tr);
+    }
+    if (!inBorder(tr.uv_px, camera_->imageWidth(), camera_->imageHeight(), kBorderPx)) {
+      ++timings_.lost;
+      --timings_.tracked;
+      continue;
+    }
+    kept.push_back(std::move(tr));
+  }
+  tracks_.swap(kept);
+}
+
 void FeatureTracker::rejectWithFundamental() {
   std::vector<cv::Point2f> ref_px;
   std::vector<cv::Point2f> cur_px;
@@ -272,6 +318,7 @@ void FeatureTracker::maskAndDetect(const cv::Mat& image) {
     tr.xyz = *xyz;
     tr.prev_xyz = *xyz;
     tr.has_prev = false;
+    if (params_.track_refinement) anchorTemplate(image, &tr);
     tracks_.push_back(tr);
     ++timings_.detected;
   }

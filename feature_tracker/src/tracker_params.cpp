@@ -45,6 +45,7 @@ TrackerParams TrackerParams::fromConfig(const ConfigReader& reader) {
   }
   if (reader.has("klt_window")) p.klt_window_px = reader.getInt("klt_window");
   if (reader.has("klt_pyramid_levels")) p.klt_pyramid_levels = reader.getInt("klt_pyramid_levels");
+  if (reader.has("track_refinement")) p.track_refinement = reader.getFlag("track_refinement");
   validateFromFile(reader, [&] { p.validate(); });
   if (p.fisheye) {
     std::ifstream mask(p.fisheye_mask_path, std::ios::binary);
@@ -87,7 +88,8 @@ void TrackerParams::print(std::ostream& os) const {
      << "\n"
      << "  virtual_focal_length " << virtual_focal_length_px << " px\n"
      << "  klt_window           " << klt_window_px << " px\n"
-     << "  klt_pyramid_levels   " << klt_pyramid_levels << "\n";
+     << "  klt_pyramid_levels   " << klt_pyramid_levels << "\n"
+     << "  track_refinement     " << track_refinement << "\n";
 }
 
 }  // namespace vins::tracker

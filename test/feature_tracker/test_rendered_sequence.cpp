@@ -216,10 +216,22 @@ TEST(RenderedSequence, EurocLikeMotionMeetsTheAccuracyTargets) {
   print("same without the F-test", evaluate(renderer, seq, no_f));
 }
 
+/// Median error of the published observations of tracks at least @p min_count images old [px].
+double medianFromCount(const Metrics& m, int min_count) {
+  std::vector<double> v;
+  for (const auto& [count, errors] : m.by_count) {
+    if (count >= min_count) v.insert(v.end(), errors.begin(), errors.end());
+  }
+  if (v.empty()) return std::numeric_limits<double>::infinity();
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
 // Faster procedural motion ("short": peak 1.2 m/s and 1 rad/s, about twice EuRoC's easy
-// sequences). Frame-to-frame KLT drifts with the appearance change (the error grows about
-// linearly with the track age), so the bounds here are looser than the targets.
-TEST(RenderedSequence, FasterProceduralMotionStaysAccurate) {
+// sequences). Frame-to-frame KLT alone drifts with the appearance change (its error grows about
+// linearly with the track age: 0.05 px after one image, 0.8 px after 40); the refinement against
+// each point's first appearance (track_refinement, on by default) removes that drift.
+TEST(RenderedSequence, FasterProceduralMotionMeetsTheAccuracyTargets) {
   const vins::sim::SimTrajectory traj = vins::sim::makePreset("short", 1);
   auto scene = std::make_shared<vins::render::Scene>(vins::render::SceneParams{});
   vins::render::RendererOptions ropt;
@@ -227,12 +239,22 @@ TEST(RenderedSequence, FasterProceduralMotionStaysAccurate) {
   const vins::render::Renderer renderer(scene, vins_render_test::eurocCam0(), ropt);
   const RenderedSequence seq = renderSequence(renderer, traj, 60);
   vt::TrackerParams params;
+  ASSERT_TRUE(params.track_refinement);
   const Metrics m = evaluate(renderer, seq, params);
   print("rendered short preset, EuRoC cam0, 60 images at 20 Hz, freq 10", m);
   EXPECT_GT(m.observations, 3000);
-  EXPECT_LT(m.quantile(0.5), 0.5);
-  EXPECT_LT(m.quantile(0.95), 2.0);
-  EXPECT_LT(m.outlierRate(), 0.05);
+  EXPECT_LT(m.quantile(0.5), 0.3);
+  EXPECT_LT(m.quantile(0.95), 1.0);
+  EXPECT_LT(m.outlierRate(), 0.01);
+  EXPECT_GT(m.mean_published_points, 120.0);
+  // No drift: tracks of 20 images and more are as accurate as young ones.
+  EXPECT_LT(medianFromCount(m, 20), 0.15);
+
+  vt::TrackerParams klt_only = params;  // the original's tracker
+  klt_only.track_refinement = false;
+  const Metrics o = evaluate(renderer, seq, klt_only);
+  print("same with track_refinement 0 (frame-to-frame KLT only, as the original)", o);
+  EXPECT_GT(medianFromCount(o, 20), 2.0 * medianFromCount(m, 20));
 }
 
 TEST(RenderedSequence, FisheyeModelTracksToo) {
@@ -247,7 +269,7 @@ TEST(RenderedSequence, FisheyeModelTracksToo) {
   const Metrics m = evaluate(renderer, seq, params);
   print("rendered short preset, Kannala-Brandt fisheye, 30 images, 1x1 supersampling", m);
   EXPECT_GT(m.observations, 800);
-  EXPECT_LT(m.quantile(0.5), 0.5);
-  EXPECT_LT(m.quantile(0.95), 1.5);
-  EXPECT_LT(m.outlierRate(), 0.03);
+  EXPECT_LT(m.quantile(0.5), 0.3);
+  EXPECT_LT(m.quantile(0.95), 1.0);
+  EXPECT_LT(m.outlierRate(), 0.01);
 }

@@ -8,10 +8,14 @@
 ///     tracker (FeatureFrame::restart); the image is then processed as a first image;
 ///  2. optional CLAHE (`equalize`);
 ///  3. pyramidal LK of the previous image's points (`klt_window`, `klt_pyramid_levels`), then
-///     removal of lost points and of points within 1 px of the border; track counts + 1;
+///     removal of lost points and of points within 1 px of the border; track counts + 1; on a
+///     published image, with `track_refinement` (ours, see patch_refiner.h), each point is then
+///     re-aligned to its patch in the image where it was detected (affine warp and brightness),
+///     which removes LK's drift; a point that fails the alignment keeps its LK position and its
+///     template restarts from there;
 ///  4. lifting of every point through the camera model to normalized coordinates;
-///  5. the publish decision (`freq`, see PublishGate); on a published image (and on a first
-///     image, to seed the tracks):
+///  5. on a published image (the decision, `freq`, see PublishGate, is taken first, from the
+///     stamp) and on a first image, to seed the tracks:
 ///     a. fundamental-matrix RANSAC (`F_threshold` px) on the points re-projected into a virtual
 ///        pinhole of focal `virtual_focal_length` centred on the image, between the previous
 ///        published image and this one;
@@ -29,12 +33,14 @@
 /// Single-threaded and deterministic: the same images and stamps give the same frames, bit for bit.
 
 #include <cstdint>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <vector>
 
 #include "vins/camera_models/camera.h"
 #include "vins/feature_tracker/feature_frame.h"
+#include "vins/feature_tracker/patch_refiner.h"
 #include "vins/feature_tracker/tracker_params.h"
 #include "vins/feature_tracker/tracker_steps.h"
 
@@ -53,6 +59,7 @@ struct TrackerTimings {
   double lifting_ms = 0.0;    ///< undistortion of every point
   double ransac_ms = 0.0;     ///< F-test (published images)
   double detection_ms = 0.0;  ///< mask + Shi-Tomasi + lifting the new points (published images)
+  double refine_ms = 0.0;     ///< track refinement against the templates (published images)
   double total_ms = 0.0;
   bool full_step = false;  ///< RANSAC, mask and detection ran (published or first image)
   int tracked = 0;         ///< points found by LK inside the border
@@ -60,6 +67,8 @@ struct TrackerTimings {
   int ransac_rejected = 0;
   int mask_rejected = 0;
   int detected = 0;
+  int refined = 0;      ///< points re-aligned to their template
+  int reanchored = 0;   ///< points whose alignment failed: template restarted at the LK position
 };
 
 /// @brief The front end; see the file comment for the steps.
@@ -101,9 +110,14 @@ class FeatureTracker {
     bool has_prev2 = false;      ///< was also in the one before
     cv::Point2f ref_virtual_px;  ///< virtual-pinhole position in the last published image
     bool ref_valid = false;
+    std::shared_ptr<const PatchTemplate> patch;  ///< appearance at birth (track_refinement)
+    AffineWarp warp;  ///< template to image at the last refinement
   };
 
   void trackInto(const std::vector<cv::Mat>& pyramid);
+  void refineTracks(const cv::Mat& image);
+  /// Starts @p tr's template at its current position in @p image (none when untrackable there).
+  void anchorTemplate(const cv::Mat& image, Track* tr) const;
   void rejectWithFundamental();
   void maskAndDetect(const cv::Mat& image);
   std::optional<cv::Point2f> virtualPx(const Eigen::Vector3d& xyz) const;
@@ -112,6 +126,7 @@ class FeatureTracker {
   camera_models::CameraPtr camera_;
   cv::Mat mask_;  ///< fisheye mask, 255 = usable, or empty
   KltOptions klt_;
+  PatchRefineOptions refine_;
   PublishGate gate_;
 
   std::vector<Track> tracks_;  ///< sorted by id

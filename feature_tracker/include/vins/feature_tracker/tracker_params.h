@@ -29,6 +29,9 @@ struct TrackerParams {
   double virtual_focal_length_px = 460.0;  ///< `virtual_focal_length` (optional): F-test camera
   int klt_window_px = 21;                  ///< `klt_window` (optional): LK window side [px]
   int klt_pyramid_levels = 3;              ///< `klt_pyramid_levels` (optional): LK levels above 0
+  /// `track_refinement` (optional, ours): re-align every point on published images to its
+  /// appearance where it was detected (patch_refiner.h), removing LK's drift; 0 is the original.
+  bool track_refinement = true;
 
   /// @brief Reads every key from @p reader, then validate(); throws ConfigError naming the key.
   static TrackerParams fromConfig(const ConfigReader& reader);
