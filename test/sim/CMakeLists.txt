@@ -5,6 +5,7 @@ add_library(vins_sim
   src/imu.cpp
   src/io.cpp
   src/presets.cpp
+  src/motion_edit.cpp
 )
 target_include_directories(vins_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vins_sim PUBLIC Eigen3::Eigen)
@@ -28,6 +29,7 @@ if(VINS_BUILD_CORE_TESTS)
       test_imu.cpp
       test_fit_real.cpp
       test_presets.cpp
+      test_motion_edit.cpp
     LIBS vins_sim vins_test_common)
 
   vins_add_gtest(vins_sim_sequence_test SOURCES test_sequence.cpp

@@ -32,3 +32,6 @@ vins_add_gtest(vins_estimator_outputs_test SOURCES test_estimator_outputs.cpp
 # Issue #5: rolling shutter end to end (features read row by row on generated data).
 vins_add_gtest(vins_estimator_rolling_shutter_test SOURCES test_estimator_rolling_shutter.cpp
   LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)
+# Issue #9: motion faults (a pure-rotation segment, a 30 s hover) on generated features.
+vins_add_gtest(vins_estimator_motion_test SOURCES test_estimator_motion.cpp
+  LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)

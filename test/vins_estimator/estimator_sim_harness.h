@@ -52,6 +52,9 @@ struct SimRunOptions {
   double gyro_random_walk = 1.9393e-05;
   Eigen::Vector3d initial_gyro_bias = Eigen::Vector3d(0.003, -0.002, 0.001);
   Eigen::Vector3d initial_accel_bias = Eigen::Vector3d(0.02, -0.01, 0.03);
+  /// Motion faults: replaces the preset's trajectory (e.g. vins::sim::withStall) before anything
+  /// is simulated.
+  std::function<vins::sim::SimTrajectory(const vins::sim::SimTrajectory&)> trajectory_edit;
   /// Fault injection: may edit a generated frame (drop points, set restart); false drops it.
   /// A frame left with restart = true is handled as the offline runner does (the synchronizer's
   /// frames cleared, the estimator reset) before it is fed.
@@ -151,7 +154,8 @@ inline SimRunResult runOnSimulation(const vins::estimator::EstimatorParams& para
                                     const vins::estimator::EstimatorOptions& est_options,
                                     const SimRunOptions& o) {
   using vins::estimator::ImuSample;
-  const vins::sim::SimTrajectory traj = vins::sim::makePreset(o.preset, o.seed, o.shared_data_dir);
+  vins::sim::SimTrajectory traj = vins::sim::makePreset(o.preset, o.seed, o.shared_data_dir);
+  if (o.trajectory_edit) traj = o.trajectory_edit(traj);
   const int64_t end_ns =
       std::min(traj.end_ns, traj.start_ns + static_cast<int64_t>(o.duration_s * 1e9));
   vins::sim::ImuNoiseParams imu_params;
