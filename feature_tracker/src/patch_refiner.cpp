@@ -29,46 +29,56 @@ inline bool sampleBilinear(const cv::Mat& im, double x, double y, double* out) {
   return true;
 }
 
-/// Samples the warped patch I(W(x)) of @p tpl's size into @p out; false when it leaves the image.
-bool sampleWarped(const cv::Mat& im, const AffineWarp& w, int half, std::vector<double>* out) {
-  out->clear();
-  for (int dy = -half; dy <= half; ++dy) {
-    for (int dx = -half; dx <= half; ++dx) {
-      const double x = w.A(0, 0) * dx + w.A(0, 1) * dy + w.t_px.x();
-      const double y = w.A(1, 0) * dx + w.A(1, 1) * dy + w.t_px.y();
-      double g = 0.0;
-      if (!sampleBilinear(im, x, y, &g)) return false;
-      out->push_back(g);
+/// What one pass over the warped patch gathers: grey-level moments and the steepest-descent
+/// projection of the warped grey levels.
+struct PatchSums {
+  double sum_i = 0.0;   ///< sum I(W(x))
+  double sum_ii = 0.0;  ///< sum I(W(x))^2
+  double sum_it = 0.0;  ///< sum I(W(x)) T(x)
+  Eigen::Matrix<double, 6, 1> sd_i = Eigen::Matrix<double, 6, 1>::Zero();  ///< sum SD(x) I(W(x))
+};
+
+/// True when the whole warped patch samples inside the image (the warp is affine, so checking
+/// the corners is enough).
+bool warpedPatchInside(const cv::Mat& im, const AffineWarp& w, int half) {
+  for (const int sx : {-1, 1}) {
+    for (const int sy : {-1, 1}) {
+      const Eigen::Vector2d c = w.A * Eigen::Vector2d(sx * half, sy * half) + w.t_px;
+      if (!(c.x() >= 0.0 && c.y() >= 0.0 && c.x() < static_cast<double>(im.cols - 1) &&
+            c.y() < static_cast<double>(im.rows - 1))) {
+        return false;
+      }
     }
   }
   return true;
 }
 
-struct Moments {
-  double mean_i = 0.0;
-  double mean_t = 0.0;
-  double var_i = 0.0;
-  double var_t = 0.0;
-  double cov = 0.0;
-};
-
-Moments moments(const std::vector<double>& warped, const std::vector<float>& grey) {
-  Moments m;
-  const double n = static_cast<double>(warped.size());
-  for (std::size_t k = 0; k < warped.size(); ++k) {
-    m.mean_i += warped[k];
-    m.mean_t += grey[k];
+/// One pass over the patch warped by @p w; false when it leaves the image.
+bool accumulate(const cv::Mat& im, const PatchTemplate& tpl, const AffineWarp& w, PatchSums* out) {
+  const int half = tpl.half_px;
+  if (!warpedPatchInside(im, w, half)) return false;
+  PatchSums s;
+  std::size_t k = 0;
+  for (int dy = -half; dy <= half; ++dy) {
+    double x = w.A(0, 0) * -half + w.A(0, 1) * dy + w.t_px.x();
+    double y = w.A(1, 0) * -half + w.A(1, 1) * dy + w.t_px.y();
+    for (int dx = -half; dx <= half; ++dx, ++k, x += w.A(0, 0), y += w.A(1, 0)) {
+      const int x0 = static_cast<int>(x);
+      const int y0 = static_cast<int>(y);
+      const double ax = x - x0;
+      const double ay = y - y0;
+      const std::uint8_t* r0 = im.ptr<std::uint8_t>(y0) + x0;
+      const std::uint8_t* r1 = r0 + im.step[0];
+      const double g =
+          (1.0 - ay) * ((1.0 - ax) * r0[0] + ax * r0[1]) + ay * ((1.0 - ax) * r1[0] + ax * r1[1]);
+      s.sum_i += g;
+      s.sum_ii += g * g;
+      s.sum_it += g * tpl.grey[k];
+      s.sd_i.noalias() += tpl.steepest[k] * g;
+    }
   }
-  m.mean_i /= n;
-  m.mean_t /= n;
-  for (std::size_t k = 0; k < warped.size(); ++k) {
-    const double di = warped[k] - m.mean_i;
-    const double dt = grey[k] - m.mean_t;
-    m.var_i += di * di;
-    m.var_t += dt * dt;
-    m.cov += di * dt;
-  }
-  return m;
+  *out = s;
+  return true;
 }
 
 }  // namespace
@@ -122,6 +132,8 @@ std::optional<PatchTemplate> makePatchTemplate(const cv::Mat& mono8, const cv::P
     sum_sd_t += tpl.steepest[k] * dt;
   }
   if (!(var_t > 0.0)) return std::nullopt;
+  tpl.mean_t = mean_t;
+  tpl.var_t = var_t;
   for (std::size_t k = 0; k < n; ++k) {
     const double dt = tpl.grey[k] - mean_t;
     tpl.steepest[k] -= sum_sd / static_cast<double>(n) + sum_sd_t * (dt / var_t);
@@ -141,29 +153,25 @@ PatchRefineResult refinePatch(const cv::Mat& mono8, const PatchTemplate& tpl,
   PatchRefineResult result;
   result.warp = start;
   AffineWarp w = start;
-  std::vector<double> warped;
-  warped.reserve(tpl.grey.size());
+  const double n = static_cast<double>(tpl.grey.size());
+  PatchSums sums;
   bool converged = false;
   for (int it = 0; it < options.max_iterations && !converged; ++it) {
     result.iterations = it + 1;
-    if (!sampleWarped(mono8, w, tpl.half_px, &warped)) {
+    if (!accumulate(mono8, tpl, w, &sums)) {
       result.status = RefineStatus::kOutside;
       return result;
     }
-    // Brightness: I(W(x)) ~ gain T(x) + offset, fitted in closed form each iteration.
-    const Moments m = moments(warped, tpl.grey);
-    if (!(m.var_t > 0.0) || !(m.cov > 0.0)) {
+    // Brightness: I(W(x)) ~ gain T(x) + offset, fitted in closed form. The error
+    // e = (I(W(x)) - offset) / gain - T(x) then has no component along 1 or T, and neither have
+    // the projected steepest-descent images, so SD^T e reduces to SD^T I / gain.
+    const double cov = sums.sum_it - sums.sum_i * tpl.mean_t;
+    if (!(cov > 0.0)) {
       result.status = RefineStatus::kDissimilar;
       return result;
     }
-    const double gain = m.cov / m.var_t;
-    const double offset = m.mean_i - gain * m.mean_t;
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    for (std::size_t k = 0; k < warped.size(); ++k) {
-      const double e = (warped[k] - offset) / gain - tpl.grey[k];
-      b.noalias() += tpl.steepest[k] * e;
-    }
-    const Eigen::Matrix<double, 6, 1> dp = tpl.hessian_inv * b;
+    const double gain = cov / tpl.var_t;
+    const Eigen::Matrix<double, 6, 1> dp = tpl.hessian_inv * (sums.sd_i / gain);
     // Inverse composition: W <- W o W(dp)^-1, W(dp)(x) = (I + D) x + d.
     Eigen::Matrix2d M;
     M << 1.0 + dp(0), dp(1), dp(2), 1.0 + dp(3);
@@ -200,12 +208,13 @@ PatchRefineResult refinePatch(const cv::Mat& mono8, const PatchTemplate& tpl,
     result.status = RefineStatus::kDeformed;
     return result;
   }
-  if (!sampleWarped(mono8, w, tpl.half_px, &warped)) {
+  if (!accumulate(mono8, tpl, w, &sums)) {
     result.status = RefineStatus::kOutside;
     return result;
   }
-  const Moments m = moments(warped, tpl.grey);
-  result.ncc = (m.var_i > 0.0 && m.var_t > 0.0) ? m.cov / std::sqrt(m.var_i * m.var_t) : 0.0;
+  const double var_i = sums.sum_ii - sums.sum_i * sums.sum_i / n;
+  const double cov = sums.sum_it - sums.sum_i * tpl.mean_t;
+  result.ncc = (var_i > 0.0) ? cov / std::sqrt(var_i * tpl.var_t) : 0.0;
   if (!(result.ncc >= options.min_ncc)) {
     result.status = RefineStatus::kDissimilar;
     return result;

@@ -31,7 +31,10 @@ namespace vins::tracker {
 struct PatchTemplate {
   int half_px = 0;                    ///< the patch is (2 half + 1)^2 pixels
   std::vector<float> grey;            ///< T(x), row-major
-  std::vector<Eigen::Matrix<double, 6, 1>> steepest;  ///< grad T(x) dW/dp at p = 0, per pixel
+  /// grad T(x) dW/dp at p = 0 per pixel, with the brightness directions (1 and T) projected out
+  std::vector<Eigen::Matrix<double, 6, 1>> steepest;
+  double mean_t = 0.0;  ///< mean of T
+  double var_t = 0.0;   ///< sum of (T - mean_t)^2
   Eigen::Matrix<double, 6, 6> hessian_inv = Eigen::Matrix<double, 6, 6>::Zero();
 };
 
