@@ -6,6 +6,7 @@ add_library(vins_estimator
   src/measurement_sync.cpp
   src/imu_guard.cpp
   src/estimator.cpp
+  src/frame_consistency.cpp
   src/estimator_init.cpp
   src/window_optimizer.cpp
   src/relocalization.cpp

@@ -11,6 +11,7 @@ vins_add_gtest(vins_estimator_projection_test SOURCES test_projection_factor.cpp
 vins_add_gtest(vins_estimator_marginalization_test SOURCES test_marginalization.cpp
   LIBS vins_estimator)
 vins_add_gtest(vins_estimator_feature_manager_test SOURCES test_feature_manager.cpp
+  test_frame_consistency.cpp
   LIBS vins_estimator)
 vins_add_gtest(vins_estimator_initialization_test
   SOURCES test_initialization_alignment.cpp test_initialization_relative_pose.cpp

@@ -26,7 +26,7 @@ void printRun(const vins_test::SimRunResult& r, const char* name) {
     std::cout << " reset at " << at(x.t_ns) << " s (" << failureReasonName(x.reason) << ");";
   for (const auto& x : r.initializations) {
     std::cout << " init #" << x.index << " at " << at(x.t_ns) << " s after " << x.tries
-              << " tries;";
+              << " tries (first-solve IMU chi2 " << x.first_solve_max_imu_chi2 << ");";
   }
   std::cout << " " << r.estimates.size() << " tracked frames\n";
 }
@@ -41,6 +41,13 @@ double ateFrom(const vins_test::SimRunResult& r, int64_t from_ns, std::size_t* c
   }
   *count = est.size();
   return vins_test::ateRmsePosYaw(est, gt);
+}
+
+/// Moves @p p to a uniformly random pixel of the 752x480 image (normalized with a 460 px focal).
+void toRandomPixel(tracker::FeaturePoint* p, std::mt19937* rng) {
+  std::uniform_real_distribution<double> u(0.0, 751.0), v(0.0, 479.0);
+  p->uv_px = Eigen::Vector2d(u(*rng), v(*rng));
+  p->xyz = Eigen::Vector3d((p->uv_px.x() - 376.0) / 460.0, (p->uv_px.y() - 240.0) / 460.0, 1.0);
 }
 
 /// The checks every recovery shares: the first reset is @p reason within [fault_ns, fault_ns +
@@ -76,9 +83,7 @@ void expectRecovery(const vins_test::SimRunResult& r, int64_t fault_ns, FailureR
 
 TEST(EstimatorRecovery, AccelerometerBiasJumpPastTheThreshold) {
   // +1.5 m/s^2 on the accelerometer's x axis from 5 s to 8 s, with max_acc_bias 0.5 (the
-  // default 2.5 is not reached by this jump: the window absorbs part of it in the motion). The
-  // bias estimate follows the jump and crosses the threshold: kLargeAccBias, reset, and a new
-  // initialization once the window is consistent again.
+  // default 2.5 is not reached by this jump: the window absorbs part of it in the motion).
   vins_test::SimRunOptions o;
   o.duration_s = 14.0;
   const int64_t t0 = vins::sim::kPresetStartNs + 5 * kSecond, t1 = t0 + 3 * kSecond;
@@ -86,17 +91,32 @@ TEST(EstimatorRecovery, AccelerometerBiasJumpPastTheThreshold) {
     if (s.t_ns >= t0 && s.t_ns < t1) s.acc_mps2.x() += 1.5;
     return true;
   };
+  // The original's detectors alone (the prediction gate off): the bias estimate follows the jump
+  // and crosses the threshold, but only at 9.4 s, after the fault: kLargeAccBias, reset, and a
+  // new initialization once the window is consistent again.
+  EstimatorOptions original;
+  original.failure.max_acc_bias = 0.5;
+  original.frame_consistency.enabled = false;
+  const vins_test::SimRunResult r_original =
+      vins_test::runOnSimulation(vins_test::simEstimatorParams(), original, o);
+  printRun(r_original, "accelerometer bias jump, prediction gate off");
+  expectRecovery(r_original, t0, FailureReason::kLargeAccBias, 3.0, 3.0);
+  EXPECT_EQ(r_original.failures, static_cast<int>(r_original.resets.size()));
+  // With the gate the drifting window is caught during the fault (7.3 s). The window of the
+  // first re-initialization still holds 0.3 s of the fault: its first solve leaves an IMU term
+  // at chi2 739 (max_init_imu_chi2 300 refuses it; at 1000 it tracked 1.5 m off).
   EstimatorOptions opts;
   opts.failure.max_acc_bias = 0.5;
   const vins_test::SimRunResult r = vins_test::runOnSimulation(vins_test::simEstimatorParams(), opts, o);
   printRun(r, "accelerometer bias jump");
-  expectRecovery(r, t0, FailureReason::kLargeAccBias, 3.0, 3.0);
-  EXPECT_EQ(r.failures, static_cast<int>(r.resets.size()));
+  expectRecovery(r, t0, FailureReason::kPredictionMismatch, 0.0, at(t1) - at(t0) + 3.0);
+  EXPECT_LT(r.resets.front().t_ns, t1);
+  EXPECT_LT(r.resets.front().t_ns, r_original.resets.front().t_ns);
 }
 
 TEST(EstimatorRecovery, GrossImuFaultWithDefaultThresholds) {
-  // +8 m/s^2 on every accelerometer axis for 3 s: with the original's thresholds the position
-  // jump checks catch it (the vertical one first on this motion).
+  // +8 m/s^2 on every accelerometer axis for 3 s. The prediction gate catches it 0.3 s in
+  // (5.3 s; the original's checks alone: the vertical position jump at 6.1 s).
   vins_test::SimRunOptions o;
   o.duration_s = 14.0;
   const int64_t t0 = vins::sim::kPresetStartNs + 5 * kSecond, t1 = t0 + 3 * kSecond;
@@ -107,7 +127,8 @@ TEST(EstimatorRecovery, GrossImuFaultWithDefaultThresholds) {
   const vins_test::SimRunResult r = vins_test::runOnSimulation(vins_test::simEstimatorParams(), EstimatorOptions{}, o);
   printRun(r, "gross accelerometer fault");
   // Re-initialization waits for the fault to end (t1): allow it 3 s after that.
-  expectRecovery(r, t0, FailureReason::kLargeZTranslation, 0.0, at(t1) - at(t0) + 3.0);
+  expectRecovery(r, t0, FailureReason::kPredictionMismatch, 0.0, at(t1) - at(t0) + 3.0);
+  EXPECT_LT(r.resets.front().t_ns, t0 + 500'000'000);
 }
 
 TEST(EstimatorRecovery, TrackerRestartAfterADataGap) {
@@ -161,7 +182,7 @@ TEST(EstimatorRecovery, FramesWithoutFeatures) {
 
 TEST(EstimatorRecovery, TenMetrePositionJumpInTheImu) {
   // +20 m/s^2 on the accelerometer's x axis for 1 s: 10 m of phantom displacement (an IMU that
-  // reports a jump). With the original's thresholds the position-jump checks catch it. The first
+  // reports a jump). The prediction gate catches it (the original's checks: the position jumps). The first
   // new window still holds the fault's last samples: its alignment passes, but its first solve
   // leaves that IMU term far off (kImuInconsistent), so it is refused, and the next window,
   // clean, initializes (without the gate tracking went on from the corrupted window: 1.2 m ATE).
@@ -177,7 +198,8 @@ TEST(EstimatorRecovery, TenMetrePositionJumpInTheImu) {
   printRun(r, "10 m IMU position jump");
   ASSERT_FALSE(r.resets.empty());
   const FailureReason first = r.resets.front().reason;
-  EXPECT_TRUE(first == FailureReason::kLargeTranslation ||
+  EXPECT_TRUE(first == FailureReason::kPredictionMismatch ||
+              first == FailureReason::kLargeTranslation ||
               first == FailureReason::kLargeZTranslation || first == FailureReason::kLargeAccBias)
       << failureReasonName(first);
   expectRecovery(r, t0, first, 0.0, at(t1) - at(t0) + 3.0);
@@ -193,14 +215,12 @@ TEST(EstimatorRecovery, BurstOfGarbageFeatures) {
   o.duration_s = 14.0;
   const int64_t d0 = vins::sim::kPresetStartNs + 6 * kSecond, d1 = d0 + 500'000'000;
   std::mt19937 rng(3);
-  std::uniform_real_distribution<double> u(0.0, 751.0), v(0.0, 479.0);
   int64_t next_id = 10'000'000;
   o.frame_hook = [&](tracker::FeatureFrame& f) {
     if (f.t_ns < d0 || f.t_ns >= d1) return true;
     for (tracker::FeaturePoint& p : f.points) {
       p.id = next_id++;
-      p.uv_px = Eigen::Vector2d(u(rng), v(rng));
-      p.xyz = Eigen::Vector3d((p.uv_px.x() - 376.0) / 460.0, (p.uv_px.y() - 240.0) / 460.0, 1.0);
+      toRandomPixel(&p, &rng);
       p.velocity_per_s.setZero();
       p.track_count = 1;
     }
@@ -211,6 +231,42 @@ TEST(EstimatorRecovery, BurstOfGarbageFeatures) {
   printRun(r, "burst of garbage features");
   expectRecovery(r, d0, FailureReason::kFewFeatures, 0.0, 3.0);
   EXPECT_LT(r.resets.front().t_ns, d1);
+}
+
+TEST(EstimatorRecovery, GarbageUnderTrackedIds) {
+  // Three frames (0.3 s) in which every tracked point jumps to a random pixel under its own id
+  // (a tracker that lost its lock but kept its ids). Without a check this drives the window
+  // 0.6-0.7 m off with no reset (a silent wrong output); the window's solved points, projected into
+  // the IMU-predicted pose, disagree with the frame: kPredictionMismatch on the first garbage
+  // frame, before it enters the window, then a new initialization.
+  vins_test::SimRunOptions o;
+  o.duration_s = 14.0;
+  const int64_t d0 = vins::sim::kPresetStartNs + 6 * kSecond, d1 = d0 + 300'000'000;
+  std::mt19937 rng(5);
+  o.frame_hook = [&](tracker::FeatureFrame& f) {
+    if (f.t_ns >= d0 && f.t_ns < d1) {
+      for (tracker::FeaturePoint& p : f.points) toRandomPixel(&p, &rng);
+    }
+    return true;
+  };
+  const vins_test::SimRunResult r =
+      vins_test::runOnSimulation(vins_test::simEstimatorParams(), EstimatorOptions{}, o);
+  printRun(r, "garbage under tracked ids");
+  expectRecovery(r, d0, FailureReason::kPredictionMismatch, 0.0, 3.0);
+  EXPECT_LT(r.resets.front().t_ns, d0 + 100'000'000);  // the first garbage frame
+
+  // The same garbage with the gate off (the original's behaviour): no reset, a wrong window.
+  rng.seed(5);
+  EstimatorOptions off;
+  off.frame_consistency.enabled = false;
+  const vins_test::SimRunResult r_off =
+      vins_test::runOnSimulation(vins_test::simEstimatorParams(), off, o);
+  printRun(r_off, "garbage under tracked ids, gate off");
+  std::size_t n = 0;
+  const double ate_off = ateFrom(r_off, d1, &n);
+  std::cout << "  gate off, after the garbage: " << n << " frames, ATE " << ate_off << " m\n";
+  EXPECT_TRUE(r_off.resets.empty());
+  EXPECT_GT(ate_off, 0.2);
 }
 
 TEST(EstimatorRecovery, FiveTexturelessSeconds) {

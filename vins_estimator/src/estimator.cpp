@@ -7,6 +7,7 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <unordered_map>
 
 #include "estimator_internal.h"
 #include "vins/estimator/initialization/extrinsic_rotation.h"
@@ -32,6 +33,8 @@ const char* failureReasonName(FailureReason reason) {
       return "rotation jump too large";
     case FailureReason::kRestartRequested:
       return "restart requested";
+    case FailureReason::kPredictionMismatch:
+      return "the new image disagrees with the IMU prediction";
   }
   return "?";
 }
@@ -145,6 +148,10 @@ void Estimator::processFrame(const tracker::FeatureFrame& frame, const std::vect
   newest.t_ns = frame.t_ns;
   if (!first_frame_ns_) first_frame_ns_ = frame.t_ns;
   if (pending_init_.initializing_since_ns == 0) pending_init_.initializing_since_ns = frame.t_ns;
+  if (status_ == Status::kTracking && options_.frame_consistency.enabled &&
+      !frameConsistent(frame)) {
+    return;
+  }
   marginalization_ = features_.addFrame(frame_count_, frame, td_s_) ? Marginalization::kOld
                                                                      : Marginalization::kSecondNew;
   // Every frame while initializing, for the alignment (the original keeps all_image_frame while
@@ -225,6 +232,31 @@ void Estimator::processFrame(const tracker::FeatureFrame& frame, const std::vect
   slideWindow();
   features_.removeFailures();
   rememberNewest();
+}
+
+bool Estimator::frameConsistent(const tracker::FeatureFrame& frame) {
+  std::unordered_map<std::int64_t, Eigen::Vector3d> points_w;
+  for (const FeatureTrack& t : features_.tracks()) {
+    if (t.state != FeatureTrack::State::kSolved || t.depth_m <= 0.0 ||
+        static_cast<int>(t.observations.size()) < options_.frame_consistency.min_observations) {
+      continue;
+    }
+    points_w.emplace(t.id, trackPointWorld(t));
+  }
+  const Slot& newest = slots_[static_cast<std::size_t>(frame_count_)];
+  last_consistency_ = checkFrameConsistency(frame, points_w, newest.R * R_b_c_,
+                                            newest.R * p_b_c_ + newest.p,
+                                            options_.frame_consistency);
+  if (last_consistency_.consistent) return true;
+  last_failure_ = FailureReason::kPredictionMismatch;
+  ++failure_count_;
+  std::cerr << "vins_estimator: failure detected (" << failureReasonName(last_failure_) << ": "
+            << last_consistency_.agreeing << " of " << last_consistency_.checked
+            << " points within " << options_.frame_consistency.gate_px
+            << " px of the IMU prediction, median " << last_consistency_.median_error_px
+            << " px): resetting and re-initializing\n";
+  reset();
+  return false;
 }
 
 void Estimator::setRelocalization(const RelocalizationRequest& request) {

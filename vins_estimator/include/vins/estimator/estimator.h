@@ -22,6 +22,7 @@
 
 #include "vins/estimator/estimator_params.h"
 #include "vins/estimator/feature_manager.h"
+#include "vins/estimator/frame_consistency.h"
 #include "vins/estimator/imu_propagator.h"
 #include "vins/estimator/imu_types.h"
 #include "vins/estimator/initialization/visual_inertial_alignment.h"
@@ -50,6 +51,9 @@ enum class FailureReason {
   kLargeZTranslation,
   kLargeRotation,
   kRestartRequested,
+  /// The new frame's points disagree with the window's, projected with the IMU prediction
+  /// (FrameConsistencyParams): garbage images or a faulty IMU.
+  kPredictionMismatch,
 };
 const char* failureReasonName(FailureReason reason);
 
@@ -129,6 +133,8 @@ struct InitializationReport {
 /// @brief Options of the estimator beyond the config file.
 struct EstimatorOptions {
   FailureThresholds failure;
+  /// The gate of each new frame against the window while tracking (ours; the original has none).
+  FrameConsistencyParams frame_consistency;
   double visual_loss_scale = 1.0;   ///< Huber scale of the visual terms (seed 003 eq. 15)
   double init_interval_s = 0.1;     ///< initialization tried at most this often
   /// The alignment is refused when the window's IMU excitation (std of the mean specific force
@@ -145,8 +151,10 @@ struct EstimatorOptions {
   ScaleFormulation alignment_formulation = ScaleFormulation::kScale;
   /// An initialization whose first window solve leaves an IMU term with a whitened squared
   /// residual above this is rejected (InitRejection::kImuInconsistent) and initialization starts
-  /// again; 0 disables the check (the original has none). Consistent windows stay below ~100.
-  double max_init_imu_chi2 = 1000.0;
+  /// again; 0 disables the check (the original has none). Consistent windows stay below ~125 on
+  /// generated features (0.01 on the rendered sequences); a window still holding 0.3 s of a
+  /// 1.5 m/s^2 accelerometer fault reached 739 and then tracked 1.5 m off.
+  double max_init_imu_chi2 = 300.0;
   /// An alignment whose gyroscope bias exceeds this [rad/s] is refused
   /// (InitRejection::kGyroBiasImplausible; 5.7 deg/s, several times any MEMS gyroscope's); 0
   /// disables. The failure detection's limit (FailureThresholds::max_gyr_bias) stays 1 rad/s.
@@ -231,6 +239,8 @@ class Estimator {
   double td_s() const { return td_s_; }
   Marginalization lastMarginalization() const { return marginalization_; }
   FailureReason lastFailure() const { return last_failure_; }
+  /// @brief The gate's verdict on the last frame checked (tracking only).
+  const FrameConsistency& lastFrameConsistency() const { return last_consistency_; }
   int failureCount() const { return failure_count_; }
   /// @brief Data time [ns] of the first successful initialization (nullopt if none yet).
   std::optional<int64_t> firstInitializedNs() const { return first_initialized_ns_; }
@@ -293,6 +303,9 @@ class Estimator {
   bool calibrateRotation(const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& corres,
                          const Eigen::Quaterniond& q_bk_bk1, Eigen::Matrix3d* R_b_c);
   void rememberNewest();
+  /// Gates @p frame against the window (FrameConsistencyParams); on failure resets and returns
+  /// false.
+  bool frameConsistent(const tracker::FeatureFrame& frame);
   bool tryInitialize();
   /// Records a rejected try in the pending report; returns false (for `return rejectInit(..)`).
   bool rejectInit(InitRejection reason, std::string detail = {});
@@ -362,6 +375,7 @@ class Estimator {
   Eigen::Vector3d last_p_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d last_R_ = Eigen::Matrix3d::Identity();
   FailureReason last_failure_ = FailureReason::kNone;
+  FrameConsistency last_consistency_;
   int failure_count_ = 0;
   std::optional<int64_t> first_initialized_ns_;
   // Initialization report: the tries since the last reset, and the latest success.
