@@ -4,11 +4,15 @@
 # process sampled every 5 s, then the checks:
 #   - memory: RSS at the end minus RSS after the first minute of data < 10 % of the latter;
 #   - summary.json failure_resets == 0;
-#   - the pose graph's keyframe count (summary.json loop_keyframes) within its database bound:
-#     the pose graph keeps every keyframe after the first 10, except that it uses only every
-#     (skip_cnt + 1)-th one and only after skip_dis of travel (both 0 by default): there is no
-#     downsampling by place, so the bound is ceil((frames - 10) / (skip_cnt + 1)) and, with
-#     skip_dis > 0, path length / skip_dis + 1 (it grows with the time flown);
+#   - the pose graph's keyframe count (summary.json loop_keyframes) within its bound: the graph
+#     keeps every keyframe after the first 10 as a vertex, except that it uses only every
+#     (skip_cnt + 1)-th one and only after skip_dis of travel (both 0 by default), so the bound is
+#     ceil((frames - 10) / (skip_cnt + 1)) and, with skip_dis > 0, path length / skip_dis + 1
+#     (the vertices grow with the time flown: a few hundred bytes each);
+#   - the loop-detection database (summary.json loop_keyframes_held: the keyframes whose
+#     descriptors and points are kept) bounded by the space explored: at most twice (plus 10) the
+#     keyframes that the same downsampling rule (database_min_dis, database_min_angle: a keyframe
+#     within both of a held one is not held) keeps on the ground truth sampled at 10 Hz;
 # a table, build/long_run/report.json, then scripts/fuzz.sh for FUZZ_SECONDS per target.
 #   scripts/long_run.sh
 # Environment: LONG_RUN_MINUTES (default 30; the generator renders 30 min in over an hour here),
@@ -111,11 +115,33 @@ if skip_dis > 0:
     bound = min(bound, int(path_m / skip_dis) + 1)
 keyframes = int(summary.get("loop_keyframes", -1))
 
+# The database's bound: the downsampling rule (LoopClosure) applied to the ground truth.
+min_dis = config_value("database_min_dis", 0.3)
+min_angle = config_value("database_min_angle", 15.0)
+cos_half = math.cos(math.radians(min_angle) / 2.0)
+gt_held, last_t = [], None
+gt_path = os.path.join(seq, "mav0", "state_groundtruth_estimate0", "data.csv")
+for line in open(gt_path):
+    if line[0] == "#":
+        continue
+    f = line.split(",")
+    t = int(f[0]) * 1e-9
+    if last_t is not None and t - last_t < 0.1:
+        continue
+    last_t = t
+    p, q = tuple(map(float, f[1:4])), tuple(map(float, f[4:8]))
+    if not any(math.dist(p, hp) < min_dis and abs(sum(a * b for a, b in zip(q, hq))) > cos_half
+               for hp, hq in gt_held):
+        gt_held.append((p, q))
+held = int(summary.get("loop_keyframes_held", -1))
+held_bound = 2 * len(gt_held) + 10
+
 checks = {
     "vins_run_exit_0": int(run_rc) == 0,
     "rss_growth_under_10_percent": bool(after_1min and end and growth < 0.10),
     "failure_resets_0": summary.get("failure_resets", -1) == 0,
     "keyframes_within_bound": 0 <= keyframes <= bound,
+    "database_within_explored_space": 0 <= held <= held_bound,
 }
 data_min = end[1] / 60.0 if end else 0.0
 report = {
@@ -127,6 +153,11 @@ report = {
     "frames": frames, "failure_resets": summary.get("failure_resets"),
     "loop_keyframes": keyframes, "loops": summary.get("loops"),
     "keyframe_bound": bound, "skip_cnt": skip_cnt, "skip_dis_m": skip_dis, "path_m": path_m,
+    "loop_keyframes_held": held,
+    "loop_keyframes_dropped": summary.get("loop_keyframes_dropped"),
+    "loop_detection_bytes": summary.get("loop_detection_bytes"),
+    "database_bound": held_bound, "ground_truth_held": len(gt_held),
+    "database_min_dis_m": min_dis, "database_min_angle_deg": min_angle,
     # Keyframes come at a steady rate: those added after the 1-minute sample, pro rata.
     "rss_growth_per_keyframe_kb": (end[2] - after_1min[2])
         / max(1.0, keyframes * (end[1] - after_1min[1]) / end[1])
@@ -145,6 +176,9 @@ table = [
     ("RSS growth", f"{100 * growth:.1f} %", "< 10 %"),
     ("failure_resets", str(report["failure_resets"]), "0"),
     ("loop_keyframes / loops", f"{keyframes} / {report['loops']}", f"<= {bound}"),
+    ("held in the database", str(held), f"<= {held_bound}"),
+    ("loop detection memory", kb(summary["loop_detection_bytes"] / 1024)
+     if summary.get("loop_detection_bytes") is not None else "-", ""),
 ]
 for name, value, limit in table:
     print(f"  {name:<24} {value:>14}   {limit}")

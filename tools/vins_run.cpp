@@ -76,8 +76,11 @@ int main(int argc, char** argv) {
                 s.frames, s.initialized_at_s ? std::to_string(*s.initialized_at_s).c_str() : "never",
                 s.failure_resets, s.tracked_frames, s.result_path.c_str());
     if (s.loop_keyframes > 0) {
-      std::printf("vins_run: pose graph: %lld keyframes, %lld loops -> vins_result_loop.csv\n",
-                  static_cast<long long>(s.loop_keyframes), static_cast<long long>(s.loops));
+      std::printf(
+          "vins_run: pose graph: %lld keyframes (%lld held in the loop database, %lld dropped "
+          "as near a held one), %lld loops -> vins_result_loop.csv\n",
+          static_cast<long long>(s.loop_keyframes), static_cast<long long>(s.loop_keyframes_held),
+          static_cast<long long>(s.loop_keyframes_dropped), static_cast<long long>(s.loops));
     }
     std::printf("vins_run: per-module time [ms] (one thread)   median      p95    count\n");
     const std::pair<const char*, const vins::runner::TimingStat*> rows[] = {

@@ -10,7 +10,8 @@
 // transform (with the direct index), the database query (4 results) on a database of
 // --keyframes keyframes (the images re-used with integer shifts so that no two are equal),
 // brute-force and direct-index matching of a query's window descriptors against an old
-// keyframe, and the 2D-2D verification. Prints median and 95th percentile.
+// keyframe, and the 2D-2D verification. Prints median and 95th percentile, and the memory of a
+// keyframe held in the loop-detection database and of one dropped from it (a vertex only).
 //
 // Retrieval mode: images of DB_DIR and QUERY_DIR are paired by sorted order (the same places,
 // e.g. from vins_pg_render_views with and without --jitter); prints recall@1 (the query's own
@@ -26,11 +27,13 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "vins/camera_models/pinhole_camera.h"
 #include "vins/pose_graph/keyframe_database.h"
 #include "vins/pose_graph/loop_detector.h"
+#include "vins/pose_graph/pose_graph.h"
 #include "vins/pose_graph/vocabulary.h"
 
 namespace fs = std::filesystem;
@@ -239,9 +242,12 @@ int main(int argc, char** argv) {
     std::printf("\nper keyframe: %.0f window + %.0f FAST points, %.0f words\n", n_window / n,
                 n_fast / n, n_words / n);
     std::printf(
-        "memory per keyframe: features (pixels, ids, descriptors) %.1f kB, BoW + direct "
+        "memory per held keyframe: features (pixels, ids, descriptors) %.1f kB, BoW + direct "
         "index + postings %.1f kB, total %.1f kB (3-D window points add 24 B each)\n",
         kf_bytes / n / 1024.0, db_bytes / n / 1024.0, (kf_bytes + db_bytes) / n / 1024.0);
+    // A std::map node: three pointers and a colour word besides the value.
+    std::printf("memory per dropped keyframe (a pose-graph vertex only): %zu B\n",
+                4 * sizeof(void*) + sizeof(std::pair<const int, PoseGraphKeyframe>));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vins_pose_graph_bench: %s\n", e.what());
     return 1;

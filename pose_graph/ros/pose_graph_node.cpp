@@ -161,11 +161,12 @@ class PoseGraphNode {
     const pg::LoopClosure::Stats& s = lc_->stats();
     std::printf(
         "pose_graph summary: keyframes_received=%lld keyframes_added=%lld keyframes_skipped=%lld "
-        "keyframes_rejected=%lld keyframes_unpaired=%lld loaded=%lld loops=%lld "
-        "optimizations=%lld sequences=%d loops_refined=%lld refinements_rejected=%lld\n",
+        "keyframes_rejected=%lld keyframes_unpaired=%lld loaded=%lld keyframes_held=%lld "
+        "keyframes_dropped=%lld loops=%lld optimizations=%lld sequences=%d loops_refined=%lld "
+        "refinements_rejected=%lld\n",
         ll(s.received), ll(s.added), ll(s.skipped), ll(s.rejected), ll(unpaired_), ll(s.loaded),
-        ll(s.loops), ll(optimizations_), lc_->currentSequence(), ll(s.refinements),
-        ll(s.refinements_rejected));
+        ll(s.held), ll(s.dropped), ll(s.loops), ll(optimizations_), lc_->currentSequence(),
+        ll(s.refinements), ll(s.refinements_rejected));
     std::fflush(stdout);
   }
 
@@ -338,6 +339,7 @@ class PoseGraphNode {
 
     pg::LoopClosure::AddResult r;
     std::vector<pg::CorrectedPose> poses;
+    bool held = false;  // in the loop-detection database: it may be a later loop's old keyframe
     {
       std::lock_guard<std::mutex> lock(graph_mutex_);
       if (epoch != sequence_epoch_) {
@@ -346,6 +348,7 @@ class PoseGraphNode {
       }
       r = lc_->addKeyframe(in);
       if (r.status == pg::LoopClosure::Status::kAdded) {
+        held = lc_->isHeld(r.index);
         writeResultLocked();
         poses = lc_->correctedPoses();
       }
@@ -355,7 +358,7 @@ class PoseGraphNode {
                         1e-9 * static_cast<double>(in.t_ns), r.reason.c_str());
     }
     if (r.status != pg::LoopClosure::Status::kAdded) return;
-    if (params_.save_image) {
+    if (params_.save_image && held) {  // the match image shows a loop's old keyframe
       cv::Mat half;
       cv::resize(mono, half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
       stored_images_[r.index] = half;

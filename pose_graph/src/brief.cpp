@@ -123,14 +123,19 @@ std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParam
                                    return !BriefExtractor::inBounds(k.pt, image.cols, image.rows);
                                  }),
                   keypoints.end());
-  std::sort(keypoints.begin(), keypoints.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
+  const auto stronger = [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
     if (a.response != b.response) return a.response > b.response;
     if (a.pt.y != b.pt.y) return a.pt.y < b.pt.y;
     return a.pt.x < b.pt.x;
-  });
+  };
+  // A total order (no two corners share a pixel), so sorting only the strongest max_corners gives
+  // the same list as sorting them all.
   if (params.max_corners > 0 && static_cast<int>(keypoints.size()) > params.max_corners) {
-    keypoints.resize(static_cast<size_t>(params.max_corners));
+    const auto keep = keypoints.begin() + params.max_corners;
+    std::nth_element(keypoints.begin(), keep, keypoints.end(), stronger);
+    keypoints.erase(keep, keypoints.end());
   }
+  std::sort(keypoints.begin(), keypoints.end(), stronger);
   std::vector<cv::Point2f> out;
   out.reserve(keypoints.size());
   for (const cv::KeyPoint& k : keypoints) out.push_back(k.pt);

@@ -94,8 +94,9 @@ void LoopCandidateParams::validate() const {
   if (min_index_gap < 0) throw std::invalid_argument("LoopCandidateParams: min_index_gap < 0");
   if (max_results < 1) throw std::invalid_argument("LoopCandidateParams: max_results < 1");
   if (!(min_score >= 0.0 && min_score <= 1.0) ||
-      !(min_neighbour_score >= 0.0 && min_neighbour_score <= 1.0)) {
-    throw std::invalid_argument("LoopCandidateParams: scores must be in [0, 1]");
+      !(min_neighbour_score >= 0.0 && min_neighbour_score <= 1.0) ||
+      !(oldest_score_ratio >= 0.0 && oldest_score_ratio <= 1.0)) {
+    throw std::invalid_argument("LoopCandidateParams: scores and ratio must be in [0, 1]");
   }
 }
 
@@ -125,8 +126,11 @@ LoopCandidate selectLoopCandidate(int query_index, std::vector<QueryResult> resu
   }
   if (!neighbour) return out;
   int oldest = results[0].keyframe_index;
+  const double min_oldest_score = params.oldest_score_ratio * results[0].score;
   for (const QueryResult& r : results) {
-    if (r.score > params.min_neighbour_score) oldest = std::min(oldest, r.keyframe_index);
+    if (r.score > params.min_neighbour_score && r.score >= min_oldest_score) {
+      oldest = std::min(oldest, r.keyframe_index);
+    }
   }
   out.keyframe_index = oldest;
   return out;

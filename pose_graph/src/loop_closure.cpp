@@ -1,5 +1,6 @@
 #include "vins/pose_graph/loop_closure.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -9,11 +10,21 @@
 
 namespace vins::pose_graph {
 
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
 LoopClosureParams LoopClosureParams::fromPoseGraphParams(const PoseGraphParams& p) {
   LoopClosureParams out;
   out.loop_closure = p.loop_closure;
   out.skip_cnt = p.skip_cnt;
   out.skip_dis_m = p.skip_dis_m;
+  out.database_min_dis_m = p.database_min_dis_m;
+  out.database_min_angle_deg = p.database_min_angle_deg;
   return out;
 }
 
@@ -22,6 +33,12 @@ void LoopClosureParams::validate() const {
   if (skip_cnt < 0) throw std::invalid_argument("LoopClosureParams: skip_cnt < 0");
   if (!(skip_dis_m >= 0.0) || !std::isfinite(skip_dis_m)) {
     throw std::invalid_argument("LoopClosureParams: skip_dis must be finite and >= 0");
+  }
+  if (!(database_min_dis_m >= 0.0) || !std::isfinite(database_min_dis_m)) {
+    throw std::invalid_argument("LoopClosureParams: database_min_dis must be finite and >= 0");
+  }
+  if (!(database_min_angle_deg >= 0.0 && database_min_angle_deg <= 180.0)) {
+    throw std::invalid_argument("LoopClosureParams: database_min_angle must be in [0, 180]");
   }
   detector.candidate.validate();
   detector.verification.validate();
@@ -97,10 +114,23 @@ LoopClosure::AddResult LoopClosure::addKeyframe(const KeyframeInput& in) {
     window_points_w.push_back(kp.p_w);
     used.push_back(static_cast<int>(i));
   }
+  const auto t0 = std::chrono::steady_clock::now();
+  LoopKeyframe keyframe = makeLoopKeyframe(index, in.t_ns, in.T_w_b, in.image, window_px,
+                                           window_points_w, *vocabulary_, params_.detector.features,
+                                           params_.detector.direct_index_level);
+  stats_.describe_s += secondsSince(t0);
   LoopDetector::Report report;
-  const std::optional<LoopMatch> match = detector_->addKeyframe(
-      index, in.t_ns, in.T_w_b, in.image, window_px, window_points_w, &report);
+  const std::optional<LoopMatch> match = detector_->detect(keyframe, &report);
+  stats_.query_s += 1e-3 * report.query_ms;
+  stats_.verify_s += 1e-3 * report.verify_ms;
   if (report.candidate.keyframe_index) ++stats_.candidates;
+  if (nearHeldKeyframe(index, match)) {
+    ++stats_.dropped;  // `keyframe` and its points are freed here
+  } else {
+    detector_->insertKeyframe(std::move(keyframe));
+    held_.push_back(index);
+    ++stats_.held;
+  }
   if (!match) return result;
 
   graph_.addLoop(index, match->old_index, match->T_old_query);
@@ -116,6 +146,25 @@ LoopClosure::AddResult LoopClosure::addKeyframe(const KeyframeInput& in) {
   last_loop_ = reloc;
   result.loop = std::move(reloc);
   return result;
+}
+
+bool LoopClosure::nearHeldKeyframe(int index, const std::optional<LoopMatch>& loop) const {
+  const double max_dis = params_.database_min_dis_m;
+  const double max_angle = params_.database_min_angle_deg * M_PI / 180.0;
+  auto near = [&](const Eigen::Isometry3d& T_a_b) {
+    return T_a_b.translation().norm() < max_dis &&
+           Eigen::AngleAxisd(T_a_b.linear()).angle() < max_angle;
+  };
+  if (loop && near(loop->T_old_query)) return true;  // the old keyframe is held
+  const PoseGraphKeyframe& kf = graph_.keyframe(index);
+  const Eigen::Vector3d& p = kf.T_w_b.translation();
+  for (const int h : held_) {
+    const PoseGraphKeyframe& other = graph_.keyframe(h);
+    if ((other.T_w_b.translation() - p).squaredNorm() >= max_dis * max_dis) continue;
+    if (!graph_.connected(other.sequence, kf.sequence)) continue;
+    if (near(other.T_w_b.inverse() * kf.T_w_b)) return true;
+  }
+  return false;
 }
 
 bool LoopClosure::refineLoop(int64_t query_t_ns, int old_index,
@@ -150,7 +199,10 @@ void LoopClosure::newSequence() {
 
 PoseGraphSolution LoopClosure::optimize() {
   ++stats_.optimizations;
-  return graph_.optimize();
+  const auto t0 = std::chrono::steady_clock::now();
+  PoseGraphSolution solution = graph_.optimize();
+  stats_.optimize_s += secondsSince(t0);
+  return solution;
 }
 
 std::vector<CorrectedPose> LoopClosure::correctedPoses() const {
@@ -190,7 +242,7 @@ std::vector<MapKeyframe> LoopClosure::mapKeyframes() const {
   for (const auto& [index, kf] : graph_.keyframes()) {
     MapKeyframe m;
     m.pose = kf;
-    if (detector_) {
+    if (isHeld(index)) {  // a dropped keyframe is saved as a vertex without points
       const LoopKeyframe& lk = detector_->keyframe(index);
       m.features = lk.features;
       m.window_points_w = lk.window_points_w;
@@ -210,7 +262,9 @@ size_t LoopClosure::load(const std::string& folder) {
   for (MapKeyframe& m : map) {
     m.pose.sequence = 0;
     graph_.addLoadedKeyframe(m.pose);
-    if (detector_) {
+    if (detector_ && m.features.numWindow() + m.features.numFast() == 0) {
+      ++stats_.dropped;
+    } else if (detector_) {
       LoopKeyframe lk;
       lk.index = m.pose.index;
       lk.t_ns = m.pose.t_ns;
@@ -220,6 +274,8 @@ size_t LoopClosure::load(const std::string& folder) {
       vocabulary_->transform(lk.features.allDescriptors(), &lk.bow, &lk.direct,
                              params_.detector.direct_index_level);
       detector_->insertKeyframe(std::move(lk));
+      held_.push_back(m.pose.index);
+      ++stats_.held;
     }
     next_index_ = m.pose.index + 1;
   }

@@ -1,12 +1,22 @@
 #include "vins/pose_graph/loop_detector.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <stdexcept>
 
 namespace vins::pose_graph {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+}  // namespace
 
 void LoopVerificationParams::validate() const {
   auto fail = [](const char* what) {
@@ -24,6 +34,7 @@ void LoopVerificationParams::validate() const {
   if (pnp_iterations < 1) fail("pnp_iterations < 1");
   if (!(max_relative_yaw_deg > 0.0)) fail("max_relative_yaw_deg must be > 0");
   if (!(max_relative_translation_m > 0.0)) fail("max_relative_translation_m must be > 0");
+  if (!(max_tilt_error_deg > 0.0)) fail("max_tilt_error_deg must be > 0");
 }
 
 size_t LoopKeyframe::memoryBytes() const {
@@ -277,6 +288,16 @@ LoopVerification LoopVerifier::verify(const LoopKeyframe& query, const LoopKeyfr
                     " deg, translation " + std::to_string(out.relative_translation_m) + " m)";
     return out;
   }
+  // Gravity in the old body frame, as PnP places it and as the old keyframe's VIO had it.
+  const Eigen::Vector3d up_pnp = T_w_b_old.linear().transpose() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_old = old.T_w_b.linear().transpose() * Eigen::Vector3d::UnitZ();
+  out.tilt_error_deg =
+      std::atan2(up_pnp.cross(up_old).norm(), up_pnp.dot(up_old)) * 180.0 / M_PI;
+  if (!(out.tilt_error_deg < params_.max_tilt_error_deg)) {
+    out.rejection = "roll and pitch of the PnP pose " + std::to_string(out.tilt_error_deg) +
+                    " deg from the old keyframe's";
+    return out;
+  }
   LoopMatch lm;
   lm.query_index = query.index;
   lm.old_index = old.index;
@@ -310,18 +331,32 @@ std::optional<LoopMatch> LoopDetector::addKeyframe(
     int index, int64_t t_ns, const Eigen::Isometry3d& T_w_b, const cv::Mat& image,
     const std::vector<cv::Point2f>& window_px, const std::vector<Eigen::Vector3d>& window_points_w,
     Report* report) {
-  return addKeyframe(makeLoopKeyframe(index, t_ns, T_w_b, image, window_px, window_points_w,
-                                      *vocabulary_, params_.features, params_.direct_index_level),
-                     report);
+  const auto t0 = Clock::now();
+  LoopKeyframe keyframe = makeLoopKeyframe(index, t_ns, T_w_b, image, window_px, window_points_w,
+                                           *vocabulary_, params_.features,
+                                           params_.direct_index_level);
+  const double describe_ms = msSince(t0);
+  std::optional<LoopMatch> result = addKeyframe(std::move(keyframe), report);
+  if (report != nullptr) report->describe_ms = describe_ms;
+  return result;
 }
 
 std::optional<LoopMatch> LoopDetector::addKeyframe(LoopKeyframe keyframe, Report* report) {
+  std::optional<LoopMatch> result = detect(keyframe, report);
+  insertKeyframe(std::move(keyframe));
+  return result;
+}
+
+std::optional<LoopMatch> LoopDetector::detect(const LoopKeyframe& keyframe, Report* report) const {
   if (!keyframes_.empty() && keyframe.index <= keyframes_.rbegin()->first) {
-    throw std::invalid_argument("LoopDetector::addKeyframe: index " +
-                                std::to_string(keyframe.index) + " not above the last one");
+    throw std::invalid_argument("LoopDetector::detect: index " + std::to_string(keyframe.index) +
+                                " not above the last one");
   }
+  auto t0 = Clock::now();
   const LoopCandidate candidate =
       findLoopCandidate(database_, keyframe.index, keyframe.bow, params_.candidate);
+  const double query_ms = msSince(t0);
+  t0 = Clock::now();
   std::optional<LoopMatch> result;
   std::optional<LoopVerification> verification;
   if (candidate.keyframe_index) {
@@ -336,8 +371,10 @@ std::optional<LoopMatch> LoopDetector::addKeyframe(LoopKeyframe keyframe, Report
   if (report != nullptr) {
     report->candidate = candidate;
     report->verification = verification;
+    report->describe_ms = 0.0;
+    report->query_ms = query_ms;
+    report->verify_ms = msSince(t0);
   }
-  insertKeyframe(std::move(keyframe));
   return result;
 }
 
@@ -352,6 +389,17 @@ void LoopDetector::insertKeyframe(LoopKeyframe keyframe) {
   keyframe.direct = FeatureVector();
   const int index = keyframe.index;
   keyframes_.emplace(index, std::move(keyframe));
+}
+
+size_t LoopDetector::memoryBytes() const {
+  // A std::map node: three pointers and a colour word besides the value.
+  constexpr size_t kMapNodeBytes = 4 * sizeof(void*);
+  size_t bytes = 0;
+  for (const auto& [index, kf] : keyframes_) {
+    bytes += kMapNodeBytes + sizeof(std::pair<const int, LoopKeyframe>) + kf.memoryBytes();
+  }
+  for (size_t e = 0; e < database_.size(); ++e) bytes += database_.entryMemoryBytes(e);
+  return bytes;
 }
 
 }  // namespace vins::pose_graph

@@ -21,6 +21,10 @@ PoseGraphParams PoseGraphParams::fromConfig(const ConfigReader& reader) {
   p.visualize_camera_size = reader.getDouble("visualize_camera_size");
   if (reader.has("skip_cnt")) p.skip_cnt = reader.getInt("skip_cnt");
   if (reader.has("skip_dis")) p.skip_dis_m = reader.getDouble("skip_dis");
+  if (reader.has("database_min_dis")) p.database_min_dis_m = reader.getDouble("database_min_dis");
+  if (reader.has("database_min_angle")) {
+    p.database_min_angle_deg = reader.getDouble("database_min_angle");
+  }
   validateFromFile(reader, [&] { p.validate(); });
   return p;
 }
@@ -36,6 +40,8 @@ void PoseGraphParams::validate() const {
   requirePositive("visualize_camera_size", visualize_camera_size);
   requireInRange("skip_cnt", skip_cnt, 0, 1000000);
   requireNonNegative("skip_dis", skip_dis_m);
+  requireNonNegative("database_min_dis", database_min_dis_m);
+  requireInRange("database_min_angle", database_min_angle_deg, 0.0, 180.0);
 }
 
 void PoseGraphParams::print(std::ostream& os) const {
@@ -49,7 +55,9 @@ void PoseGraphParams::print(std::ostream& os) const {
      << "  save_image               " << save_image << "\n"
      << "  visualize_camera_size    " << visualize_camera_size << " m\n"
      << "  skip_cnt                 " << skip_cnt << "\n"
-     << "  skip_dis                 " << skip_dis_m << " m\n";
+     << "  skip_dis                 " << skip_dis_m << " m\n"
+     << "  database_min_dis         " << database_min_dis_m << " m\n"
+     << "  database_min_angle       " << database_min_angle_deg << " deg\n";
 }
 
 std::string PoseGraphParams::resultLoopPath() const {

@@ -73,7 +73,8 @@ TEST(KeyframeDatabase, InvertedIndexScoresEqualTheL1Score) {
 }
 
 TEST(LoopCandidate, RuleOfTheOriginal) {
-  const LoopCandidateParams p;  // gap 50, 4 results, 0.05, neighbour 0.015
+  LoopCandidateParams p;  // gap 50, 4 results, 0.05, neighbour 0.015
+  p.oldest_score_ratio = 0.0;  // the original's: the oldest above 0.015, whatever the best scores
   using R = std::vector<QueryResult>;
   // Too early: the query index must exceed the gap.
   EXPECT_FALSE(selectLoopCandidate(50, R{{0, 0.9}, {1, 0.5}}, p).keyframe_index);
@@ -100,6 +101,25 @@ TEST(LoopCandidate, RuleOfTheOriginal) {
   LoopCandidateParams bad = p;
   bad.min_score = 2.0;
   EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = p;
+  bad.oldest_score_ratio = 1.5;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+TEST(LoopCandidate, OldestOnlyAmongResultsCloseToTheBest) {
+  const LoopCandidateParams p;  // oldest_score_ratio 0.75 by default
+  EXPECT_DOUBLE_EQ(p.oldest_score_ratio, 0.75);
+  using R = std::vector<QueryResult>;
+  // 12 (0.02) and 30 (0.1) are far below 0.75 x 0.3: the best one is the candidate.
+  EXPECT_EQ(
+      selectLoopCandidate(200, R{{40, 0.3}, {12, 0.02}, {30, 0.1}, {5, 0.01}}, p).keyframe_index,
+      std::optional<int>(40));
+  // 30 scores 0.75 x 0.3 or more: the oldest of those two.
+  EXPECT_EQ(
+      selectLoopCandidate(200, R{{40, 0.3}, {12, 0.02}, {30, 0.225}, {5, 0.01}}, p).keyframe_index,
+      std::optional<int>(30));
+  // The neighbour check is unchanged: it still needs a second result above 0.015.
+  EXPECT_FALSE(selectLoopCandidate(200, R{{40, 0.3}, {12, 0.01}}, p).keyframe_index);
 }
 
 TEST(LoopCandidate, FromTheDatabase) {
@@ -117,10 +137,13 @@ TEST(LoopCandidate, FromTheDatabase) {
   EXPECT_EQ(c.results[0].keyframe_index, 30);
   for (const auto& r : c.results) EXPECT_LE(r.keyframe_index, 70);
   ASSERT_TRUE(c.keyframe_index.has_value());
-  // The oldest result above 0.015 (random images share words, so it may be older than 30).
+  // The oldest result above 0.015 and 0.75 of the best (random images share words, so it may be
+  // older than 30).
   int oldest = 1000;
   for (const auto& r : c.results) {
-    if (r.score > 0.015) oldest = std::min(oldest, r.keyframe_index);
+    if (r.score > 0.015 && r.score >= 0.75 * c.results[0].score) {
+      oldest = std::min(oldest, r.keyframe_index);
+    }
   }
   EXPECT_EQ(*c.keyframe_index, oldest);
   // Queried as keyframe 70 the match at 30 is too recent: 70 - 50 = 20.

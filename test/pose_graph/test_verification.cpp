@@ -115,6 +115,22 @@ TEST(LoopVerification, PnpRecoversTheRelativePose) {
   EXPECT_FALSE(vt.accepted);
   EXPECT_GT(vt.pnp_inliers, 25);
   EXPECT_NE(vt.rejection.find("relative pose"), std::string::npos) << vt.rejection;
+
+  // Roll and pitch: PnP agrees with the old keyframe's own; an old keyframe whose attitude says
+  // otherwise (by 20 deg about a horizontal axis, as a wrong PnP pose would) is rejected.
+  EXPECT_LT(v.tilt_error_deg, 1.0);
+  LoopKeyframe tilted = old;
+  tilted.T_w_b.linear() =
+      Eigen::AngleAxisd(20.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()) * old.T_w_b.linear();
+  const LoopVerification vr = verifier.verify(query, tilted);
+  EXPECT_FALSE(vr.accepted);
+  EXPECT_NEAR(vr.tilt_error_deg, 20.0, 1.0);
+  EXPECT_NE(vr.rejection.find("roll and pitch"), std::string::npos) << vr.rejection;
+  // A yaw of the old keyframe's pose (VIO drift) changes nothing.
+  LoopKeyframe turned = old;
+  turned.T_w_b.linear() =
+      Eigen::AngleAxisd(40.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()) * old.T_w_b.linear();
+  EXPECT_TRUE(verifier.verify(query, turned).accepted);
 }
 
 TEST(LoopVerification, RejectsADifferentPlace) {

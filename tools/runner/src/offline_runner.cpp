@@ -118,6 +118,23 @@ void writeExtrinsic(const std::string& path, const Eigen::Matrix3d& R, const Eig
   fs << "extrinsicRotation" << Rm << "extrinsicTranslation" << tm;
 }
 
+/// loop_edges.csv: one row per loop edge of the final graph, `query_t_ns,old_t_ns,px,py,pz,qw,qx,
+/// qy,qz` with the query body pose in the old body frame (T_old_query): what a check of the loops
+/// against the ground truth needs.
+void writeLoopEdges(const std::string& path, const pose_graph::PoseGraph& graph) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot be written");
+  out << "#query_t_ns,old_t_ns,px,py,pz,qw,qx,qy,qz\n" << std::setprecision(12);
+  for (const auto& [index, kf] : graph.keyframes()) {
+    if (!kf.loop) continue;
+    const Eigen::Vector3d p = kf.loop->T_old_query.translation();
+    const Eigen::Quaterniond q(kf.loop->T_old_query.linear());
+    out << kf.t_ns << "," << graph.keyframe(kf.loop->old_index).t_ns << "," << p.x() << ","
+        << p.y() << "," << p.z() << "," << q.w() << "," << q.x() << "," << q.y() << "," << q.z()
+        << "\n";
+  }
+}
+
 void progressBar(double fraction, double data_t_s) {
   const int width = 40;
   const int filled = static_cast<int>(fraction * width);
@@ -152,7 +169,7 @@ RunSummary runOffline(const RunnerOptions& options) {
   estimator::MeasurementSynchronizer sync;
 
   // Loop closure as the pose_graph node does it, in this thread (deterministic): keyframes from
-  // the estimator's window, loop detection, a 4-DOF optimization after each loop.
+  // the estimator's window, loop detection, 4-DOF optimizations (paced as the node paces them).
   pose_graph::PoseGraphParams pg_params = pose_graph::PoseGraphParams::fromConfig(reader);
   pg_params.output_path = est_params.output_path;
   std::unique_ptr<pose_graph::LoopClosure> loop;
@@ -164,6 +181,11 @@ RunSummary runOffline(const RunnerOptions& options) {
         pose_graph::LoopClosureParams::fromPoseGraphParams(pg_params));
   }
   std::deque<std::pair<int64_t, cv::Mat>> recent_images;  // for the keyframes' descriptors
+  // As the node (its ~optimization_period, 2 s as the original): a loop starts a 4-DOF
+  // optimization at once, later ones wait until this much data time has passed since the last
+  // optimization (the loops in between are solved together); once more at the end.
+  constexpr int64_t kOptimizationPeriodNs = 2000000000;
+  std::optional<int64_t> last_optimization_t_ns;
   bool was_tracking = false, tracked_before = false;
   std::vector<double> t_loop;
 
@@ -217,7 +239,11 @@ RunSummary runOffline(const RunnerOptions& options) {
       // As match_points to the estimator node: the next window solve relocalizes.
       estimator.setRelocalization(relocalizationRequest(*added.loop));
     }
-    if (loop->needsOptimization()) loop->optimize();
+    if (loop->needsOptimization() &&
+        (!last_optimization_t_ns || key.t_ns - *last_optimization_t_ns >= kOptimizationPeriodNs)) {
+      loop->optimize();
+      last_optimization_t_ns = key.t_ns;
+    }
     t_loop.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   };
@@ -354,13 +380,22 @@ RunSummary runOffline(const RunnerOptions& options) {
   summary.marginalization = stat(t_marg);
   summary.initialization = stat(t_init);
   if (loop) {
+    if (loop->needsOptimization()) loop->optimize();
     summary.loop_closure = stat(t_loop);
     summary.loops = loop->stats().loops;
     summary.loop_keyframes = loop->stats().added;
+    summary.loop_keyframes_held = loop->stats().held;
+    summary.loop_keyframes_dropped = loop->stats().dropped;
+    summary.loop_detection_bytes = static_cast<int64_t>(loop->detectionMemoryBytes());
+    summary.loop_describe_s = loop->stats().describe_s;
+    summary.loop_query_s = loop->stats().query_s;
+    summary.loop_verify_s = loop->stats().verify_s;
+    summary.loop_optimize_s = loop->stats().optimize_s;
     summary.relocalizations_sent = estimator.relocalizationStats().requests;
     summary.relocalizations_used = estimator.relocalizationStats().used;
     summary.loops_refined = loop->stats().refinements;
     loop->writeResultCsv(pg_params.resultLoopPath());
+    writeLoopEdges((fs::path(est_params.output_path) / "loop_edges.csv").string(), loop->graph());
   }
   if (est_params.extrinsic_mode != estimator::ExtrinsicMode::kFixed) {
     writeExtrinsic(est_params.extrinsicResultPath(), summary.R_b_c, summary.p_b_c);
@@ -426,7 +461,13 @@ std::string summaryJson(const RunSummary& s) {
     << ", \"resets\": " << in.imu.gap_resets << ", \"clock_resets\": " << in.imu.clock_resets
     << ", \"stamp_jumps\": " << in.imu.stamp_jumps << "},\n  \"imu_restarts\": " << in.imu_restarts
     << ",\n  \"image_clock_resets\": " << in.image.clock_resets << ",\n  \"loop_keyframes\": "
-    << s.loop_keyframes << ",\n  \"loops\": " << s.loops << ",\n  \"relocalizations_sent\": "
+    << s.loop_keyframes << ",\n  \"loop_keyframes_held\": " << s.loop_keyframes_held
+    << ",\n  \"loop_keyframes_dropped\": " << s.loop_keyframes_dropped
+    << ",\n  \"loop_detection_bytes\": " << s.loop_detection_bytes
+    << ",\n  \"loop_closure_s\": {\"describe\": " << s.loop_describe_s
+    << ", \"query\": " << s.loop_query_s << ", \"verify\": " << s.loop_verify_s
+    << ", \"optimize\": " << s.loop_optimize_s << "}"
+    << ",\n  \"loops\": " << s.loops << ",\n  \"relocalizations_sent\": "
     << s.relocalizations_sent << ",\n  \"relocalizations_used\": " << s.relocalizations_used
     << ",\n  \"loops_refined\": " << s.loops_refined << ",\n  \"timing\": {\n";
   timing("tracker", s.tracker);

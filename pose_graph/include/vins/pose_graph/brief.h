@@ -32,9 +32,25 @@ constexpr int kBriefPatchSizePx = 48;  ///< S: side of the patch the tests are d
 constexpr int kBriefMaxOffsetPx = 23;  ///< largest |offset| of a test point (S / 2 - 1)
 
 /// @brief Number of differing bits (popcount of the XOR).
+///
+/// Without a popcount instruction in the target (x86-64 before -mpopcnt, the Debian baseline)
+/// __builtin_popcountll is a call into libgcc per word; the bit-parallel count here is about twice
+/// as fast there: per word, the bit counts of each byte (at most 8), summed over the four words
+/// (at most 32 per byte, no overflow), then one multiply adds the eight bytes into the top one.
 inline int hammingDistance(const BriefDescriptor& a, const BriefDescriptor& b) {
+#if defined(__POPCNT__)
   return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) +
          __builtin_popcountll(a[2] ^ b[2]) + __builtin_popcountll(a[3] ^ b[3]);
+#else
+  auto byteCounts = [](uint64_t x) {
+    x -= (x >> 1) & 0x5555555555555555ULL;
+    x = (x & 0x3333333333333333ULL) + ((x >> 2) & 0x3333333333333333ULL);
+    return (x + (x >> 4)) & 0x0F0F0F0F0F0F0F0FULL;
+  };
+  const uint64_t bytes = byteCounts(a[0] ^ b[0]) + byteCounts(a[1] ^ b[1]) +
+                         byteCounts(a[2] ^ b[2]) + byteCounts(a[3] ^ b[3]);
+  return static_cast<int>((bytes * 0x0101010101010101ULL) >> 56);
+#endif
 }
 
 /// @brief One intensity test: compares the pixels at offsets (ax, ay) and (bx, by).

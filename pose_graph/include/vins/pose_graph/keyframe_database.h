@@ -77,15 +77,21 @@ class KeyframeDatabase {
 /// best scores above @p min_score (0.05) and at least one other of those results scores above
 /// @p min_neighbour_score (0.015), a check that similar keyframes cluster around a true place
 /// (neighbouring consistency). The candidate returned is then the oldest result scoring above
-/// @p min_neighbour_score (older keyframes have a better-corrected pose).
+/// @p min_neighbour_score (older keyframes have a better-corrected pose) and, ours, at least
+/// @p oldest_score_ratio times the best score (0: the original's rule). Without that second
+/// condition, in a database downsampled by place (held keyframes some 0.3 m apart) the oldest of
+/// the four results is often a few spacings from the query: on the test bench's loop sequence
+/// the median loop baseline grew from 0.18 to 0.46 m and the loop-closed ATE from 0.016 to
+/// 0.020 m; with 0.75 both stay as with every keyframe held.
 struct LoopCandidateParams {
   int min_index_gap = 50;
   int max_results = 4;
   double min_score = 0.05;
   double min_neighbour_score = 0.015;
+  double oldest_score_ratio = 0.75;
   bool require_neighbour = true;  ///< false: the best result alone decides (the brief's minimum)
-  /// @brief Throws std::invalid_argument on a negative gap, max_results < 1 or a score outside
-  /// [0, 1].
+  /// @brief Throws std::invalid_argument on a negative gap, max_results < 1 or a score or ratio
+  /// outside [0, 1].
   void validate() const;
 };
 

@@ -13,7 +13,15 @@
 ///    skip_dis since the last used one (both 0 by default: every keyframe);
 ///  - a used keyframe gets the next index (after a loaded map's), is described and, with
 ///    loop_closure on, queried against the database (candidates at least 50 keyframes older) and
-///    verified; a verified loop becomes a loop edge (and may merge a new sequence into the map).
+///    verified; a verified loop becomes a loop edge (and may merge a new sequence into the map);
+///  - then the database is downsampled by place: the keyframe's descriptors, 2-D and 3-D points
+///    are added to the database (the keyframe is "held") unless a held keyframe of the same
+///    component lies within database_min_dis and database_min_angle of it; otherwise they are
+///    freed ("dropped"). The relative pose is the loop's measurement (T_old_query) when the
+///    keyframe closed a loop, else the difference of the two loop-corrected poses. A dropped
+///    keyframe stays a pose-graph vertex with its sequential and loop edges (and is saved as one,
+///    without points); it can no longer be a loop's old keyframe, a held one nearby is. So the
+///    database grows with the space explored, not with the time spent in it.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -39,12 +47,20 @@ struct LoopClosureParams {
   int skip_first = 10;       ///< keyframes dropped at the start (the original's SKIP_FIRST_CNT)
   int skip_cnt = 0;          ///< `skip_cnt`: keyframes skipped between two used ones
   double skip_dis_m = 0.0;   ///< `skip_dis`: minimum travel between two used keyframes [m]
+  /// `database_min_dis`: a keyframe closer than this to a held one (and within the angle) is
+  /// dropped from the database [m]; 0 holds every keyframe.
+  double database_min_dis_m = 0.3;
+  /// `database_min_angle`: ... and whose orientation differs by less than this [deg]; 0 holds
+  /// every keyframe.
+  double database_min_angle_deg = 15.0;
   LoopDetectorParams detector;
   PoseGraphOptimizerParams optimizer;
 
-  /// @brief loop_closure, skip_cnt and skip_dis from the config; the rest at defaults.
+  /// @brief loop_closure, skip_cnt, skip_dis, database_min_dis and database_min_angle from the
+  /// config; the rest at defaults.
   static LoopClosureParams fromPoseGraphParams(const PoseGraphParams& p);
-  /// @brief Throws std::invalid_argument on a negative count or distance (and the parts' own).
+  /// @brief Throws std::invalid_argument on a negative count, distance or angle (and the parts'
+  /// own).
   void validate() const;
 };
 
@@ -141,18 +157,30 @@ class LoopClosure {
   /// @brief The map to save (what save() writes).
   std::vector<MapKeyframe> mapKeyframes() const;
   /// @brief Loads a saved map as sequence 0 (fixed) into the graph and the database; only before
-  /// the first live keyframe. Throws MapIoError or std::logic_error. Returns the keyframe count.
+  /// the first live keyframe. The keyframes saved with points are held (put in the database) and
+  /// those saved without (dropped when saved) are vertices only. Throws MapIoError or
+  /// std::logic_error. Returns the keyframe count.
   size_t load(const std::string& folder);
+  /// @brief True when keyframe @p index is held in the loop-detection database (false without
+  /// loop detection).
+  bool isHeld(int index) const { return detector_ && detector_->hasKeyframe(index); }
+  /// @brief Heap bytes held by loop detection (LoopDetector::memoryBytes(); 0 without it).
+  size_t detectionMemoryBytes() const { return detector_ ? detector_->memoryBytes() : 0; }
 
   const PoseGraph& graph() const { return graph_; }
   const LoopDetector* detector() const { return detector_.get(); }
   const LoopClosureParams& params() const { return params_; }
 
-  /// @brief Counters (for logs and tests).
+  /// @brief Counters (for logs and tests). With loop detection every added or loaded keyframe is
+  /// either held or dropped (held + dropped = graph().size()).
   struct Stats {
     int64_t received = 0, skipped = 0, rejected = 0, added = 0, loaded = 0;
     int64_t candidates = 0, loops = 0, optimizations = 0;
     int64_t refinements = 0, refinements_rejected = 0;
+    int64_t held = 0, dropped = 0;  ///< keyframes put in / kept out of the database
+    /// Wall time spent [s]: describing keyframes, querying the database, verifying candidates,
+    /// and in optimize() (not in snapshot()/apply() around an outside solve).
+    double describe_s = 0.0, query_s = 0.0, verify_s = 0.0, optimize_s = 0.0;
   };
   const Stats& stats() const { return stats_; }
 
@@ -166,8 +194,13 @@ class LoopClosure {
   int skip_counter_ = 0;
   int64_t last_t_ns_ = INT64_MIN;
   std::optional<Eigen::Vector3d> last_used_p_;
+  std::vector<int> held_;  ///< indices of the held keyframes, increasing
   std::optional<RelocalizationMatch> last_loop_;
   Stats stats_;
+
+  /// True when keyframe @p index (in the graph, not held) is within the database thresholds of a
+  /// held keyframe; @p loop: the loop it closed, if any.
+  bool nearHeldKeyframe(int index, const std::optional<LoopMatch>& loop) const;
 };
 
 }  // namespace vins::pose_graph

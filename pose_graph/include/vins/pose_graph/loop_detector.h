@@ -13,7 +13,10 @@
 ///     world, from the estimator) and the old normalized points, starting from the query's pose,
 ///     reprojection threshold 10 px at the virtual focal, 100 iterations;
 ///  4. the old body pose T_w_b_old so found must be within max_relative_yaw_deg (30) of yaw and
-///     max_relative_translation_m (20) of the query's pose.
+///     max_relative_translation_m (20) of the query's pose, and its roll and pitch within
+///     max_tilt_error_deg (10) of the old keyframe's own (from VIO: gravity makes them observable,
+///     so the two agree to a degree or so for a true loop; a PnP that converged to a wrong pose
+///     from a few dozen inliers is off by tens of degrees).
 /// Each of steps 1-3 needs more than min_loop_inliers (25) surviving points.
 ///
 /// The original's code matches against the old keyframe's FAST points only and, to our reading of
@@ -49,6 +52,9 @@ struct LoopVerificationParams {
   double pnp_confidence = 0.99;
   double max_relative_yaw_deg = 30.0;
   double max_relative_translation_m = 20.0;
+  /// Angle between the gravity directions in the old body frame of the PnP pose and of the old
+  /// keyframe's pose [deg]; ours (the original has no such check).
+  double max_tilt_error_deg = 10.0;
   /// @brief Throws std::invalid_argument on a non-positive threshold or focal, a confidence
   /// outside (0, 1), or a negative count.
   void validate() const;
@@ -126,6 +132,7 @@ struct LoopVerification {
   int pnp_inliers = 0;          ///< after 3D-2D
   double relative_yaw_deg = 0.0;
   double relative_translation_m = 0.0;
+  double tilt_error_deg = 0.0;  ///< of the PnP old pose against the old keyframe's (step 4)
   bool accepted = false;
   std::string rejection;  ///< why not accepted (empty when accepted)
   std::optional<LoopMatch> match;
@@ -183,25 +190,35 @@ struct LoopDetectorParams {
 
 /// @brief The database, the keyframes and the verifier together: addKeyframe() queries the
 /// database with the new keyframe (before adding it, as the original), verifies the candidate and
-/// adds the keyframe.
+/// adds the keyframe. detect() and insertKeyframe() are the two halves, for a caller that keeps
+/// only some keyframes (LoopClosure's downsampling by place).
 class LoopDetector {
  public:
   LoopDetector(std::shared_ptr<const Vocabulary> vocabulary, camera_models::CameraPtr camera,
                const Eigen::Isometry3d& T_b_c, const LoopDetectorParams& params = {});
 
-  /// @brief Describes and adds a keyframe (see makeLoopKeyframe()); returns a verified loop when
-  /// one is found. @p report (optional) receives the candidate and the verification.
+  /// @brief What one detection saw (optional output): the candidate, the verification and the
+  /// wall time of each stage [ms] (for logs and benchmarks; never part of a result).
   struct Report {
     LoopCandidate candidate;
     std::optional<LoopVerification> verification;
+    double describe_ms = 0.0;  ///< makeLoopKeyframe() (0 when given a described keyframe)
+    double query_ms = 0.0;     ///< database query and candidate rule
+    double verify_ms = 0.0;    ///< geometric verification of the candidate
   };
+  /// @brief Describes and adds a keyframe (see makeLoopKeyframe()); returns a verified loop when
+  /// one is found.
   std::optional<LoopMatch> addKeyframe(int index, int64_t t_ns, const Eigen::Isometry3d& T_w_b,
                                        const cv::Mat& image,
                                        const std::vector<cv::Point2f>& window_px,
                                        const std::vector<Eigen::Vector3d>& window_points_w,
                                        Report* report = nullptr);
-  /// @brief Same for a keyframe already described (its bow/direct filled).
+  /// @brief Same for a keyframe already described (its bow/direct filled): detect(), then
+  /// insertKeyframe().
   std::optional<LoopMatch> addKeyframe(LoopKeyframe keyframe, Report* report = nullptr);
+  /// @brief Queries the database with a described keyframe and verifies the candidate, without
+  /// adding it. Throws std::invalid_argument when its index is not above the last one added.
+  std::optional<LoopMatch> detect(const LoopKeyframe& keyframe, Report* report = nullptr) const;
   /// @brief Adds a described keyframe (bow/direct filled) without querying the database first,
   /// e.g. the keyframes of a loaded map. Same index rule as addKeyframe().
   void insertKeyframe(LoopKeyframe keyframe);
@@ -210,7 +227,13 @@ class LoopDetector {
   /// @brief The stored keyframe @p index (throws std::out_of_range when absent). Its bow and
   /// direct are empty: the database holds them (database().entryOf(index)).
   const LoopKeyframe& keyframe(int index) const { return keyframes_.at(index); }
+  /// @brief True when keyframe @p index was added (it can be a loop's old keyframe).
+  bool hasKeyframe(int index) const { return keyframes_.count(index) != 0; }
   size_t numKeyframes() const { return keyframes_.size(); }
+  /// @brief Heap bytes of everything held: the keyframes' features and 3-D points, the database's
+  /// entries and postings (LoopKeyframe::memoryBytes(), KeyframeDatabase::entryMemoryBytes()), and
+  /// the map nodes.
+  size_t memoryBytes() const;
   const LoopDetectorParams& params() const { return params_; }
   /// @brief Replaces the camera pose in the body frame used by the verification.
   void setBodyCamera(const Eigen::Isometry3d& T_b_c) { verifier_.setBodyCamera(T_b_c); }

@@ -56,7 +56,9 @@ constexpr uint32_t kMapFormatVersion = 1;
 /// @brief One saved keyframe: its vertex and what loop detection needs of it.
 struct MapKeyframe {
   PoseGraphKeyframe pose;
-  KeyframeFeatures features;  ///< window and FAST points with descriptors
+  /// Window and FAST points with descriptors; none for a keyframe LoopClosure dropped from its
+  /// database (a vertex only, loaded as one).
+  KeyframeFeatures features;
   /// 3-D points of features.window_px (same length) or empty.
   std::vector<Eigen::Vector3d> window_points_w;
 };

@@ -12,7 +12,8 @@ class ConfigReader;
 namespace vins::pose_graph {
 
 /// @brief Pose-graph parameters. Keys follow VINS-Mono's config files; `skip_cnt` and `skip_dis`
-/// come from ROS parameters in the original's launch file and are optional keys here.
+/// come from ROS parameters in the original's launch file and are optional keys here, as are our
+/// `database_min_dis` and `database_min_angle` (the database's downsampling by place).
 struct PoseGraphParams {
   std::string config_file;  ///< the file read
   std::string image_topic = "/cam0/image_raw";  ///< `image_topic`
@@ -25,6 +26,10 @@ struct PoseGraphParams {
   double visualize_camera_size = 0.4;   ///< `visualize_camera_size` [m]
   int skip_cnt = 0;                     ///< `skip_cnt` (optional): keyframes skipped between two used
   double skip_dis_m = 0.0;              ///< `skip_dis` (optional): minimum travel between keyframes [m]
+  /// `database_min_dis` (optional): a keyframe within this distance [m] and database_min_angle
+  /// of one held in the loop-detection database is not added to it (LoopClosureParams); 0: all are
+  double database_min_dis_m = 0.3;
+  double database_min_angle_deg = 15.0;  ///< `database_min_angle` (optional) [deg]
 
   /// @brief Reads every key from @p reader, then validate(); throws ConfigError naming the key.
   static PoseGraphParams fromConfig(const ConfigReader& reader);

@@ -63,6 +63,11 @@ struct RunSummary {
   TimingStat tracker, preintegration, optimization, marginalization, initialization;
   TimingStat loop_closure;  ///< per keyframe: description, detection, optimization
   int64_t loops = 0, loop_keyframes = 0;  ///< with loop_closure 1
+  /// Of loop_keyframes: held in the loop-detection database / dropped from it (by place).
+  int64_t loop_keyframes_held = 0, loop_keyframes_dropped = 0;
+  int64_t loop_detection_bytes = 0;  ///< heap bytes held by loop detection at the end
+  /// Pose-graph time by stage [s] (LoopClosure::Stats): describe, query, verify, optimize.
+  double loop_describe_s = 0.0, loop_query_s = 0.0, loop_verify_s = 0.0, loop_optimize_s = 0.0;
   /// With fast_relocalization 1: loops sent to the estimator, used in a window solve, and loop
   /// edges refined by the result (relo_relative_pose).
   int64_t relocalizations_sent = 0, relocalizations_used = 0, loops_refined = 0;
@@ -72,7 +77,8 @@ struct RunSummary {
 };
 
 /// @brief Runs the whole sequence; writes <out>/vins_result_no_loop.csv, summary.json,
-/// initialization.json (initialization_json.h) and, when
+/// initialization.json (initialization_json.h), with loop closure vins_result_loop.csv and
+/// loop_edges.csv (every loop edge's relative pose, for a check against the truth) and, when
 /// the extrinsic is estimated, extrinsic_parameter.csv. Throws std::runtime_error or
 /// vins::ConfigError with a clear message on a bad config or dataset.
 RunSummary runOffline(const RunnerOptions& options);
