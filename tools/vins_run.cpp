@@ -17,6 +17,7 @@ void usage(std::ostream& os) {
   os << "usage: vins_run --config <config.yaml> --dataset <folder holding mav0/, or a .bag> "
         "[--out <dir>]\n"
         "       [--no-progress] [--solver-time-limit] [--covariance] [--vocabulary FILE]\n"
+        "       [--save-map]\n"
         "  A bag (ROS builds only) is read on the config's image_topic and imu_topic.\n"
         "  Writes <dir>/vins_result_no_loop.csv (t_ns,p,q,v per frame), summary.json and, when the\n"
         "  extrinsic is estimated, extrinsic_parameter.csv. --out overrides output_path.\n"
@@ -24,7 +25,13 @@ void usage(std::ostream& os) {
         "  nodes do (the result then depends on the machine's load).\n"
         "  --covariance also writes pose_covariance.csv (see scripts/vins_nees.py).\n"
         "  With loop_closure 1 the pose graph runs too and vins_result_loop.csv is written\n"
-        "  (--vocabulary: another BRIEF vocabulary than the shipped one).\n";
+        "  (--vocabulary: another BRIEF vocabulary than the shipped one).\n"
+        "  With loop_closure 1 and load_previous_pose_graph 1 the map in the config's\n"
+        "  pose_graph_save_path (relative: to the config's folder) is loaded first, as the\n"
+        "  pose_graph node does (none there: a new one, with a note); its keyframes come first in\n"
+        "  vins_result_loop.csv (summary.json: map_keyframes_loaded, loops_to_map).\n"
+        "  --save-map (loop_closure 1) saves the pose graph to pose_graph_save_path at the end,\n"
+        "  replacing a map there (the node's ~save_map service); without it nothing is saved.\n";
 }
 
 }  // namespace
@@ -56,6 +63,8 @@ int main(int argc, char** argv) {
       options.solver_time_limit = true;
     } else if (a == "--covariance") {
       options.pose_covariance = true;
+    } else if (a == "--save-map") {
+      options.save_map = true;
     } else if (a == "--vocabulary") {
       options.vocabulary_path = value();
     } else if (a.find(":=") != std::string::npos) {
@@ -81,6 +90,15 @@ int main(int argc, char** argv) {
           "as near a held one), %lld loops -> vins_result_loop.csv\n",
           static_cast<long long>(s.loop_keyframes), static_cast<long long>(s.loop_keyframes_held),
           static_cast<long long>(s.loop_keyframes_dropped), static_cast<long long>(s.loops));
+    }
+    if (s.map_keyframes_loaded > 0) {
+      std::printf("vins_run: map: %lld keyframes loaded, %lld loops to them\n",
+                  static_cast<long long>(s.map_keyframes_loaded),
+                  static_cast<long long>(s.loops_to_map));
+    }
+    if (s.map_keyframes_saved > 0) {
+      std::printf("vins_run: map: %lld keyframes saved\n",
+                  static_cast<long long>(s.map_keyframes_saved));
     }
     std::printf("vins_run: per-module time [ms] (one thread)   median      p95    count\n");
     const std::pair<const char*, const vins::runner::TimingStat*> rows[] = {

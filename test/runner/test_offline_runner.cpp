@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "vins/runner/euroc_dataset.h"
+#include "vins/pose_graph/map_io.h"
 #include "vins/runner/offline_runner.h"
 #include "vins/sim/io.h"
 #include "vins/sim/sequence.h"
@@ -143,6 +144,79 @@ TEST_F(OfflineRunnerTest, IsDeterministic) {
   const std::string lb = readAll(*root_ / "out_b" / "vins_result_loop.csv");
   EXPECT_FALSE(lb.empty());
   EXPECT_EQ(lb, readAll(*root_ / "out_c" / "vins_result_loop.csv"));
+}
+
+// The config with @p edits (key -> value) replacing its lines, next to the original (so that
+// relative paths resolve the same).
+fs::path editedConfig(const fs::path& config, const std::map<std::string, std::string>& edits,
+                      const std::string& name) {
+  std::istringstream in(readAll(config));
+  std::ostringstream out;
+  for (std::string line; std::getline(in, line);) {
+    for (const auto& [key, value] : edits) {
+      if (line.rfind(key + ":", 0) == 0) line = key + ": " + value;
+    }
+    out << line << "\n";
+  }
+  const fs::path path = config.parent_path() / name;
+  std::ofstream(path) << out.str();
+  return path;
+}
+
+// --save-map writes the pose graph to pose_graph_save_path; load_previous_pose_graph 1 loads it
+// before the run (its keyframes first in vins_result_loop.csv), and a second pass over the same
+// images closes loops to it.
+TEST_F(OfflineRunnerTest, SavesAndLoadsThePoseGraphMap) {
+  const fs::path seq = *root_ / "seq";
+  const fs::path map_dir = *root_ / "map";
+  const fs::path save_config =
+      editedConfig(seq / "vins_config.yaml", {{"pose_graph_save_path", "\"../map/\""}},
+                   "save_config.yaml");
+  RunnerOptions options;
+  options.config_path = save_config.string();
+  options.dataset_path = seq.string();
+  options.out_dir = (*root_ / "out_save").string();
+  options.save_map = true;
+  const RunSummary saved = runOffline(options);
+  ASSERT_TRUE(pose_graph::mapExists(map_dir.string()));
+  EXPECT_GT(saved.map_keyframes_saved, 10);
+  EXPECT_EQ(saved.map_keyframes_saved, saved.loop_keyframes);
+  EXPECT_EQ(saved.map_keyframes_loaded, 0);
+
+  options.config_path =
+      editedConfig(save_config, {{"load_previous_pose_graph", "1"}}, "load_config.yaml").string();
+  options.out_dir = (*root_ / "out_load").string();
+  options.save_map = false;
+  const RunSummary loaded = runOffline(options);
+  EXPECT_EQ(loaded.map_keyframes_loaded, saved.map_keyframes_saved);
+  EXPECT_GT(loaded.loops_to_map, 0);
+  EXPECT_LE(loaded.loops_to_map, loaded.loops);
+  std::istringstream loop_csv(readAll(*root_ / "out_load" / "vins_result_loop.csv"));
+  int64_t rows = 0;
+  for (std::string line; std::getline(loop_csv, line);) ++rows;
+  EXPECT_EQ(rows, loaded.map_keyframes_loaded + loaded.loop_keyframes);
+  const std::string json = readAll(*root_ / "out_load" / "summary.json");
+  EXPECT_NE(json.find("\"map_keyframes_loaded\": " + std::to_string(loaded.map_keyframes_loaded)),
+            std::string::npos);
+  EXPECT_NE(json.find("\"loops_to_map\": "), std::string::npos);
+  std::cout << "map: " << saved.map_keyframes_saved << " keyframes saved, "
+            << loaded.loops_to_map << " loops to them in a second pass\n";
+
+  // No map where the config points: a new one, as the node does.
+  options.config_path = editedConfig(seq / "vins_config.yaml",
+                                     {{"load_previous_pose_graph", "1"},
+                                      {"pose_graph_save_path", "\"../no_map/\""}},
+                                     "no_map_config.yaml")
+                            .string();
+  options.out_dir = (*root_ / "out_no_map").string();
+  EXPECT_EQ(runOffline(options).map_keyframes_loaded, 0);
+
+  // --save-map without loop closure is refused up front.
+  options.config_path =
+      editedConfig(seq / "vins_config.yaml", {{"loop_closure", "0"}}, "no_loop_config.yaml")
+          .string();
+  options.save_map = true;
+  EXPECT_THROW(runOffline(options), std::runtime_error);
 }
 
 TEST_F(OfflineRunnerTest, BadInputIsAClearErrorOrACountedSkip) {

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -18,6 +19,7 @@
 #include "vins/common/config_reader.h"
 #include "vins/estimator/estimator_params.h"
 #include "vins/sim/io.h"
+#include "vins/sim/presets.h"
 #include "vins/sim/sequence.h"
 
 namespace vins::sim {
@@ -226,6 +228,55 @@ TEST(SequenceLenses, FisheyeModelsAndRollingShutterWriteConsistentFiles) {
     EXPECT_GT(stddev[0], 20.0) << "a textured view";
     fs::remove_all(dir);
   }
+}
+
+bool sameScene(const render::SceneParams& a, const render::SceneParams& b) {
+  return a.seed == b.seed && a.hall_min_w == b.hall_min_w && a.hall_max_w == b.hall_max_w &&
+         a.free_min_w == b.free_min_w && a.free_max_w == b.free_max_w;
+}
+
+// --scene-seed: another path through the world of the scene seed's whole preset; the default
+// keeps the scene of the path flown (the outputs made before the option are unchanged).
+TEST(SequenceSceneSeed, AnotherPathThroughTheSameWorld) {
+  SequenceOptions a;
+  a.preset = "loop";
+  SequenceOptions b = a;
+  b.seed = 2;
+  b.scene_seed = 1;
+  b.max_duration_s = 30.0;
+  const SimTrajectory traj_a = makePreset("loop", 1);
+  SimTrajectory traj_b = makePreset("loop", 2);
+  traj_b.end_ns = traj_b.start_ns + 30'000'000'000;
+  const render::SceneParams world_a = sequenceSceneParams(a, traj_a);
+  EXPECT_TRUE(sameScene(sequenceSceneParams(b, traj_b), world_a));
+  EXPECT_EQ(world_a.seed, 1u);
+
+  SequenceOptions b_own = b;
+  b_own.scene_seed.reset();
+  EXPECT_EQ(b_own.sceneSeed(), 2u);
+  EXPECT_FALSE(sameScene(sequenceSceneParams(b_own, traj_b), world_a));
+  SequenceOptions b_same = b_own;
+  b_same.scene_seed = 2;  // the seed itself: as unset
+  EXPECT_TRUE(sameScene(sequenceSceneParams(b_same, traj_b), sequenceSceneParams(b_own, traj_b)));
+
+  // The two paths start in different places of the hall.
+  const Eigen::Vector3d start_a = traj_a.spline.evaluateNs(traj_a.start_ns).p_w_b;
+  const Eigen::Vector3d start_b = traj_b.spline.evaluateNs(traj_b.start_ns).p_w_b;
+  EXPECT_TRUE(Hall().containsWithMargin(start_b));
+  const double start_gap_m = (start_a - start_b).norm();
+  EXPECT_GT(start_gap_m, 0.5);
+  std::printf("[ metric ] loop seed 1 and seed 2 start %.2f m apart\n", start_gap_m);
+
+  // Written into generator.yaml (IMU only: no rendering).
+  const fs::path dir = vins_test::uniqueTempPath("vins_test_scene_seed");
+  fs::remove_all(dir);
+  b.render_images = false;
+  b.max_duration_s = 2.0;
+  generateSequence(b, dir.string());
+  cv::FileStorage yaml((dir / "generator.yaml").string(), cv::FileStorage::READ);
+  EXPECT_EQ(static_cast<int>(yaml["seed"]), 2);
+  EXPECT_EQ(static_cast<int>(yaml["scene_seed"]), 1);
+  fs::remove_all(dir);
 }
 
 TEST(SequenceOptions, RejectsBadOptions) {

@@ -28,6 +28,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
+/// How close a path flown through another seed's world may come to its obstacles [m] (the body;
+/// the camera sits 7 cm from it).
+constexpr double kObstacleMargin_m = 0.25;
+
 std::string fmt(double v) {
   std::ostringstream os;
   os << std::setprecision(17) << v;
@@ -83,6 +87,29 @@ render::SceneParams sceneFor(const SimTrajectory& traj, uint32_t seed) {
   params.free_min_w = (lo - Eigen::Vector3d::Constant(0.4)).cwiseMax(params.hall_min_w);
   params.free_max_w = (hi + Eigen::Vector3d::Constant(0.4)).cwiseMin(params.hall_max_w);
   return params;
+}
+
+/// Throws std::runtime_error when the body comes within @p margin_m of an obstacle of @p scene
+/// on [start_ns, end_ns] (a path flown through another seed's world).
+void checkClearOfObstacles(const SimTrajectory& traj, const render::Scene& scene,
+                           double margin_m, uint32_t seed, uint32_t scene_seed) {
+  for (int64_t t = traj.start_ns; t <= traj.end_ns; t += 10'000'000) {
+    const Eigen::Vector3d p = traj.spline.evaluateNs(t).p_w_b;
+    const auto fail = [&](const char* what) {
+      std::ostringstream os;
+      os << "seed " << seed << "'s path comes within " << margin_m << " m of a " << what
+         << " of scene seed " << scene_seed << "'s world at t = "
+         << 1e-9 * static_cast<double>(t - traj.start_ns) << " s: choose another seed";
+      throw std::runtime_error(os.str());
+    };
+    for (const render::BoxObstacle& b : scene.boxes()) {
+      const Eigen::Vector3d lo = b.min_w.array() - margin_m, hi = b.max_w.array() + margin_m;
+      if ((p.array() > lo.array()).all() && (p.array() < hi.array()).all()) fail("box");
+    }
+    for (const render::Pillar& q : scene.pillars()) {
+      if ((p.head<2>() - q.center_w).norm() < q.radius_m + margin_m) fail("pillar");
+    }
+  }
 }
 
 void writeCameraSensorYaml(const std::string& path, const camera_models::Camera& camera,
@@ -143,6 +170,7 @@ void writeVinsConfig(const fs::path& path, const camera_models::Camera& camera,
   const bool time_model = o.td_s != 0.0 || o.rolling_shutter_tr_s > 0.0;
   out << "%YAML:1.0\n"
       << "# vins config for a generated sequence (preset " << o.preset << ", seed " << o.seed
+      << (o.sceneSeed() != o.seed ? ", scene seed " + std::to_string(o.sceneSeed()) : "")
       << ", lens " << lensName(o.lens) << "). Stock VINS-Mono EuRoC parameters.\n\n"
       << "imu_topic: \"/imu0\"\nimage_topic: \"/cam0/image_raw\"\noutput_path: \"output/\"\n\n"
       << cameraBlock(camera, path.parent_path() / ".camera_block.yaml") << "\n"
@@ -171,8 +199,9 @@ void writeGeneratorYaml(const fs::path& path, const SequenceOptions& o,
                         const SequenceSummary& s) {
   std::ofstream out(path);
   out << "%YAML:1.0\n# Options this sequence was generated with (vins_sim_generate).\n"
-      << "preset: " << o.preset << "\nseed: " << o.seed << "\nlens: " << lensName(o.lens)
-      << "\ncamera_rate_hz: " << o.camera_rate_hz << "\ntd_s: " << fmt(o.td_s)
+      << "preset: " << o.preset << "\nseed: " << o.seed << "\nscene_seed: " << o.sceneSeed()
+      << "\nlens: " << lensName(o.lens) << "\ncamera_rate_hz: " << o.camera_rate_hz
+      << "\ntd_s: " << fmt(o.td_s)
       << "\nrolling_shutter_tr_s: " << fmt(o.rolling_shutter_tr_s)
       << "\nsupersampling: " << o.supersampling << "\nimage_noise_sigma: " << o.image_noise_sigma
       << "\nexposure_change: " << o.exposure_change << "\nimu_zero_noise: " << o.imu.zero_noise
@@ -261,6 +290,13 @@ void SequenceOptions::validate() const {
   imu.validate();
 }
 
+render::SceneParams sequenceSceneParams(const SequenceOptions& options,
+                                        const SimTrajectory& flown) {
+  if (options.sceneSeed() == options.seed) return sceneFor(flown, options.seed);
+  return sceneFor(makePreset(options.preset, options.sceneSeed(), options.shared_data_dir),
+                  options.sceneSeed());
+}
+
 SequenceSummary generateSequence(const SequenceOptions& options, const std::string& out_dir,
                                  bool progress) {
   options.validate();
@@ -293,7 +329,10 @@ SequenceSummary generateSequence(const SequenceOptions& options, const std::stri
                         options.camera_rate_hz);
   writeVinsConfig(root / "vins_config.yaml", *camera, options);
 
-  auto scene = std::make_shared<render::Scene>(sceneFor(traj, options.seed));
+  auto scene = std::make_shared<render::Scene>(sequenceSceneParams(options, traj));
+  if (options.sceneSeed() != options.seed) {
+    checkClearOfObstacles(traj, *scene, kObstacleMargin_m, options.seed, options.sceneSeed());
+  }
   render::RendererOptions render_options;
   render_options.supersampling = options.supersampling;
   const render::Renderer renderer(scene, camera, render_options);

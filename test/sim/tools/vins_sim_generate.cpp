@@ -23,6 +23,9 @@ namespace {
 void usage(std::ostream& os) {
   os << "usage: vins_sim_generate --preset short|loop|loop_long|fast|mh01|v101 --out DIR [options]\n"
         "  --seed N              motion, scene, noise (default 1)\n"
+        "  --scene-seed N        fly --seed's path through seed N's world (hall, obstacles,\n"
+        "                        textures as --seed N without --duration builds them; default:\n"
+        "                        --seed's own); refused when the path meets an obstacle\n"
         "  --duration S          cut the preset after S seconds\n"
         "  --lens pinhole|kb|mei camera model (default pinhole: EuRoC cam0)\n"
         "  --rate HZ             camera rate (default 20)\n"
@@ -82,6 +85,8 @@ int main(int argc, char** argv) {
         out_dir = value();
       } else if (a == "--seed") {
         options.seed = static_cast<uint32_t>(toInt(a, value(), 0, 2147483647));
+      } else if (a == "--scene-seed") {
+        options.scene_seed = static_cast<uint32_t>(toInt(a, value(), 0, 2147483647));
       } else if (a == "--duration") {
         options.max_duration_s = toDouble(a, value());
       } else if (a == "--lens") {

@@ -24,6 +24,7 @@
 #include "vins/estimator/measurement_sync.h"
 #include "vins/feature_tracker/feature_tracker.h"
 #include "vins/pose_graph/loop_closure.h"
+#include "vins/pose_graph/map_io.h"
 #include "vins/pose_graph/pose_graph_params.h"
 #include "vins/pose_graph/vocabulary.h"
 #include "vins/runner/dataset.h"
@@ -179,6 +180,8 @@ RunSummary runOffline(const RunnerOptions& options) {
     loop = std::make_unique<pose_graph::LoopClosure>(
         vocabulary, camera, isometry(Eigen::Quaterniond(est_params.R_b_c), est_params.p_b_c),
         pose_graph::LoopClosureParams::fromPoseGraphParams(pg_params));
+  } else if (options.save_map) {
+    throw std::runtime_error("--save-map needs loop_closure 1 in " + options.config_path);
   }
   std::deque<std::pair<int64_t, cv::Mat>> recent_images;  // for the keyframes' descriptors
   // As the node (its ~optimization_period, 2 s as the original): a loop starts a 4-DOF
@@ -304,6 +307,24 @@ RunSummary runOffline(const RunnerOptions& options) {
     sync.addImu(sample);
   };
   for (const std::string& line : dataset->notes()) note(line);
+  if (loop && pg_params.load_previous_pose_graph) {
+    // As the pose_graph node: the saved map, fixed, as sequence 0; one optimization, as the
+    // original. A map that is there but does not load is an error (the run would mean nothing).
+    if (!pose_graph::mapExists(pg_params.pose_graph_save_path)) {
+      note("load_previous_pose_graph is 1 but there is no map in " +
+           pg_params.pose_graph_save_path + ": starting a new one");
+    } else {
+      try {
+        summary.map_keyframes_loaded =
+            static_cast<int64_t>(loop->load(pg_params.pose_graph_save_path));
+      } catch (const pose_graph::MapIoError& e) {
+        throw std::runtime_error(std::string("cannot load the map: ") + e.what());
+      }
+      if (loop->needsOptimization()) loop->optimize();
+      note("loaded " + std::to_string(summary.map_keyframes_loaded) + " keyframes from " +
+           pg_params.pose_graph_save_path);
+    }
+  }
   for (std::size_t k = 0; k < image_t_ns.size(); ++k) {
     const int64_t t_ns = image_t_ns[k];
     ++summary.images;
@@ -394,7 +415,17 @@ RunSummary runOffline(const RunnerOptions& options) {
     summary.relocalizations_sent = estimator.relocalizationStats().requests;
     summary.relocalizations_used = estimator.relocalizationStats().used;
     summary.loops_refined = loop->stats().refinements;
+    for (const auto& [index, kf] : loop->graph().keyframes()) {
+      if (kf.sequence != 0 && kf.loop &&
+          loop->graph().keyframe(kf.loop->old_index).sequence == 0) {
+        ++summary.loops_to_map;
+      }
+    }
     loop->writeResultCsv(pg_params.resultLoopPath());
+    if (options.save_map) {
+      loop->save(pg_params.pose_graph_save_path);
+      summary.map_keyframes_saved = static_cast<int64_t>(loop->graph().size());
+    }
     writeLoopEdges((fs::path(est_params.output_path) / "loop_edges.csv").string(), loop->graph());
   }
   if (est_params.extrinsic_mode != estimator::ExtrinsicMode::kFixed) {
@@ -467,7 +498,10 @@ std::string summaryJson(const RunSummary& s) {
     << ",\n  \"loop_closure_s\": {\"describe\": " << s.loop_describe_s
     << ", \"query\": " << s.loop_query_s << ", \"verify\": " << s.loop_verify_s
     << ", \"optimize\": " << s.loop_optimize_s << "}"
-    << ",\n  \"loops\": " << s.loops << ",\n  \"relocalizations_sent\": "
+    << ",\n  \"loops\": " << s.loops << ",\n  \"map_keyframes_loaded\": " << s.map_keyframes_loaded
+    << ",\n  \"loops_to_map\": " << s.loops_to_map
+    << ",\n  \"map_keyframes_saved\": " << s.map_keyframes_saved
+    << ",\n  \"relocalizations_sent\": "
     << s.relocalizations_sent << ",\n  \"relocalizations_used\": " << s.relocalizations_used
     << ",\n  \"loops_refined\": " << s.loops_refined << ",\n  \"timing\": {\n";
   timing("tracker", s.tracker);

@@ -15,10 +15,13 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "vins/camera_models/camera.h"
+#include "vins/render/scene.h"
 #include "vins/sim/imu.h"
+#include "vins/sim/presets.h"
 
 namespace vins::sim {
 
@@ -39,7 +42,12 @@ Eigen::Isometry3d eurocCam0TBodyCamera();
 /// @brief Everything that defines a generated sequence.
 struct SequenceOptions {
   std::string preset = "short";  ///< a name of presetNames()
-  uint32_t seed = 1;             ///< motion, scene, textures, IMU and image noise
+  uint32_t seed = 1;             ///< motion, IMU and image noise; the scene too by default
+  /// The world (hall, obstacles, textures) of another seed: the one `seed = *scene_seed` builds
+  /// over the preset's whole length (its obstacles keep clear of that path, whatever
+  /// max_duration_s), so that two sequences fly different paths through the same world. Unset or
+  /// equal to seed: the scene of seed, kept clear of the path flown (cut to max_duration_s).
+  std::optional<uint32_t> scene_seed;
   std::string shared_data_dir;   ///< folder holding euroc_gt/ (replay presets)
   double max_duration_s = 0.0;   ///< cut the preset after this long (0: whole preset)
   SimLens lens = SimLens::kEurocPinhole;
@@ -56,6 +64,8 @@ struct SequenceOptions {
 
   /// @brief Throws std::invalid_argument naming the bad option.
   void validate() const;
+  /// @brief The seed of the world: scene_seed when set, else seed.
+  uint32_t sceneSeed() const { return scene_seed.value_or(seed); }
 };
 
 /// @brief What was written.
@@ -68,6 +78,11 @@ struct SequenceSummary {
   double peak_speed_m_s = 0.0;
   double peak_rate_rad_s = 0.0;
 };
+
+/// @brief The parameters of the world @p options renders in, given the path @p flown (the
+/// preset cut to max_duration_s): the scene of sceneSeed(), its obstacles kept clear of @p flown
+/// or, with another scene seed, of that seed's path over the whole preset.
+render::SceneParams sequenceSceneParams(const SequenceOptions& options, const SimTrajectory& flown);
 
 /// @brief Generates the sequence into @p out_dir (created; existing files are overwritten).
 /// @p progress, when true, prints a line every 50 frames to stderr.

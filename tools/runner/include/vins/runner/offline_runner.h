@@ -24,6 +24,9 @@ struct RunnerOptions {
   bool pose_covariance = false;
   /// The BRIEF vocabulary for loop closure (empty: the shipped one).
   std::string vocabulary_path;
+  /// With loop_closure 1: save the pose graph (map_io.h) to the config's pose_graph_save_path at
+  /// the end of the run, replacing a map there (the node's ~save_map service / save_on_shutdown).
+  bool save_map = false;
 };
 
 /// @brief Median and 95th percentile of a per-frame time [ms].
@@ -66,6 +69,10 @@ struct RunSummary {
   /// Of loop_keyframes: held in the loop-detection database / dropped from it (by place).
   int64_t loop_keyframes_held = 0, loop_keyframes_dropped = 0;
   int64_t loop_detection_bytes = 0;  ///< heap bytes held by loop detection at the end
+  /// With load_previous_pose_graph 1: keyframes loaded from pose_graph_save_path (0 when there
+  /// was no map), and the loops of this run whose old keyframe is one of them.
+  int64_t map_keyframes_loaded = 0, loops_to_map = 0;
+  int64_t map_keyframes_saved = 0;  ///< with save_map: keyframes written to the map
   /// Pose-graph time by stage [s] (LoopClosure::Stats): describe, query, verify, optimize.
   double loop_describe_s = 0.0, loop_query_s = 0.0, loop_verify_s = 0.0, loop_optimize_s = 0.0;
   /// With fast_relocalization 1: loops sent to the estimator, used in a window solve, and loop
@@ -79,8 +86,11 @@ struct RunSummary {
 /// @brief Runs the whole sequence; writes <out>/vins_result_no_loop.csv, summary.json,
 /// initialization.json (initialization_json.h), with loop closure vins_result_loop.csv and
 /// loop_edges.csv (every loop edge's relative pose, for a check against the truth) and, when
-/// the extrinsic is estimated, extrinsic_parameter.csv. Throws std::runtime_error or
-/// vins::ConfigError with a clear message on a bad config or dataset.
+/// the extrinsic is estimated, extrinsic_parameter.csv. With loop closure and
+/// load_previous_pose_graph 1 the map in pose_graph_save_path is loaded first (as the pose_graph
+/// node: a missing map starts a new one, with a note), and its keyframes come first in
+/// vins_result_loop.csv; with save_map the graph is saved there at the end. Throws
+/// std::runtime_error or vins::ConfigError with a clear message on a bad config, dataset or map.
 RunSummary runOffline(const RunnerOptions& options);
 
 /// @brief summary.json's text.
