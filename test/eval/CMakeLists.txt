@@ -9,7 +9,8 @@ if(NOT DEFINED VINS_PYTHON)
   return()
 endif()
 
-foreach(suite test_readers test_metrics test_cli test_init_report test_nees test_map_ate)
+foreach(suite test_readers test_metrics test_cli test_init_report test_nees test_map_ate
+              test_loop_check)
   add_test(NAME eval_${suite}
            COMMAND ${VINS_PYTHON} -m unittest -v ${suite}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
