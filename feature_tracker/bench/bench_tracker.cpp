@@ -8,6 +8,7 @@
 // PX px per image (a triangle wave of +-120 px, reflected border), so that points leave the image
 // and detection runs for real on most frames.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -23,6 +24,8 @@
 
 #include "vins/camera_models/camera.h"
 #include "vins/feature_tracker/feature_tracker.h"
+#include "vins/feature_tracker/shi_tomasi.h"
+#include "vins/feature_tracker/tracker_steps.h"
 
 namespace {
 
@@ -110,7 +113,7 @@ int main(int argc, char** argv) {
       params.equalize ? 1 : 0, params.klt_window_px, params.klt_window_px,
       params.klt_pyramid_levels, params.track_refinement ? 1 : 0);
   auto bench = [&](const std::vector<cv::Mat>& imgs, const char* title) {
-    std::vector<double> eq, trk, ref, lift, ransac, det, det_needed, total, npts, ndet, nre;
+    std::vector<double> eq, trk, ref, lift, ransac, det, det_needed, total, npts, ndet, nre, scored;
     for (int pass = 0; pass < passes; ++pass) {
       vins::tracker::FeatureTracker tracker(params, camera);
       for (std::size_t i = 0; i < imgs.size(); ++i) {
@@ -125,6 +128,7 @@ int main(int argc, char** argv) {
         ransac.push_back(t.ransac_ms);
         det.push_back(t.detection_ms);
         if (t.detected > 0) det_needed.push_back(t.detection_ms);
+        if (t.full_step) scored.push_back(t.scored_fraction);
         total.push_back(t.total_ms);
         npts.push_back(static_cast<double>(t.tracked));
         ndet.push_back(static_cast<double>(t.detected));
@@ -132,9 +136,9 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "\n%s: %.1f points tracked, %.1f detected and %.2f re-anchored per frame, detection "
-        "ran on %zu of %zu frames\n",
+        "ran on %zu of %zu frames, scoring %.0f %% of the image\n",
         title, stats(npts).mean, stats(ndet).mean, stats(nre).mean, det_needed.size(),
-        det.size());
+        det.size(), 100.0 * stats(scored).mean);
     std::printf("%-34s %10s %10s %10s\n", "step [ms per frame]", "median", "p95", "mean");
     const std::pair<const char*, std::vector<double>*> rows[] = {
         {"CLAHE", &eq},
@@ -151,6 +155,54 @@ int main(int argc, char** argv) {
     }
   };
   bench(images, "real EuRoC images (nearly static)");
+
+  // Shi-Tomasi alone, on each image with the detection mask the tracker's points make, the two
+  // detectors alternating on the same input (the host's speed drifts; taking the fastest of 3
+  // runs each, side by side, keeps the ratio honest).
+  {
+    vins::tracker::FeatureTracker tracker(params, camera);
+    vins::tracker::ShiTomasiDetector ours;
+    std::vector<double> t_cv, t_ours, frac;
+    std::size_t differing = 0;
+    for (std::size_t i = 0; i < images.size(); ++i) {
+      const vins::tracker::FeatureFrame f = tracker.processImage(list[i].first, images[i]);
+      std::vector<vins::tracker::MaskCandidate> cand;
+      for (const auto& p : f.points) {
+        cand.push_back({p.id, p.track_count,
+                        cv::Point2f(static_cast<float>(p.uv_px.x()), static_cast<float>(p.uv_px.y()))});
+      }
+      cv::Mat mask;
+      vins::tracker::selectWithMask(cand, cv::Mat(), images[i].size(), params.min_dist_px, &mask);
+      const cv::Mat& img = tracker.lastImage();
+      const int wanted = std::max(1, params.max_cnt - static_cast<int>(cand.size()));
+      double best_cv = 1e30, best_ours = 1e30;
+      std::vector<cv::Point2f> a, b;
+      for (int rep = 0; rep < 3; ++rep) {
+        auto t0 = std::chrono::steady_clock::now();
+        cv::goodFeaturesToTrack(img, a, wanted, 0.01, params.min_dist_px, mask, 3, false);
+        auto t1 = std::chrono::steady_clock::now();
+        b = ours.detect(img, mask, wanted, params.min_dist_px);
+        auto t2 = std::chrono::steady_clock::now();
+        best_cv = std::min(best_cv, std::chrono::duration<double, std::milli>(t1 - t0).count());
+        best_ours = std::min(best_ours, std::chrono::duration<double, std::milli>(t2 - t1).count());
+      }
+      if (a != b) ++differing;
+      t_cv.push_back(best_cv);
+      t_ours.push_back(best_ours);
+      frac.push_back(ours.lastScoredFraction());
+    }
+    std::printf(
+        "\nShi-Tomasi alone on the tracker's detection masks (%zu images, %.0f %% of the image "
+        "scored, %zu with other corners)\n",
+        images.size(), 100.0 * stats(frac).mean, differing);
+    std::printf("%-34s %10s %10s %10s\n", "detector [ms per image]", "median", "p95", "mean");
+    for (const auto& [name, v] : {std::pair<const char*, std::vector<double>*>{
+                                      "cv::goodFeaturesToTrack", &t_cv},
+                                  {"ShiTomasiDetector", &t_ours}}) {
+      const Stat st = stats(*v);
+      std::printf("%-34s %10.3f %10.3f %10.3f\n", name, st.median, st.p95, st.mean);
+    }
+  }
   if (shift_px > 0.0) {
     std::vector<cv::Mat> moved;
     const double amplitude = 120.0;

@@ -307,7 +307,8 @@ void FeatureTracker::maskAndDetect(const cv::Mat& image) {
 
   const int wanted = params_.max_cnt - static_cast<int>(tracks_.size());
   const std::vector<cv::Point2f> corners =
-      detectCorners(image, detection_mask, wanted, params_.min_dist_px, existing);
+      detectCorners(image, detection_mask, wanted, params_.min_dist_px, existing, &detector_);
+  timings_.scored_fraction = wanted > 0 ? detector_.lastScoredFraction() : 0.0;
   for (const cv::Point2f& c : corners) {
     const std::optional<Eigen::Vector3d> xyz = liftToNormalized(*camera_, c);
     if (!xyz) continue;

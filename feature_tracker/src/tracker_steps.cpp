@@ -13,8 +13,6 @@ namespace {
 constexpr double kMinRayZ = 1e-6;  ///< unit-ray z below which normalized coordinates are undefined
 constexpr double kClaheClipLimit = 3.0;
 constexpr int kClaheTiles = 8;
-constexpr double kShiTomasiQuality = 0.01;
-constexpr int kShiTomasiBlock = 3;
 constexpr int kMinFundamentalPairs = 8;
 }  // namespace
 
@@ -148,12 +146,13 @@ std::vector<std::size_t> selectWithMask(const std::vector<MaskCandidate>& candid
 
 std::vector<cv::Point2f> detectCorners(const cv::Mat& mono8, const cv::Mat& mask, int max_corners,
                                        int min_dist_px,
-                                       const std::vector<cv::Point2f>& existing_px) {
-  std::vector<cv::Point2f> corners;
-  if (max_corners <= 0) return corners;
-  cv::goodFeaturesToTrack(mono8, corners, max_corners, kShiTomasiQuality,
-                          static_cast<double>(min_dist_px), mask, kShiTomasiBlock,
-                          /*useHarrisDetector=*/false);
+                                       const std::vector<cv::Point2f>& existing_px,
+                                       ShiTomasiDetector* detector) {
+  if (max_corners <= 0) return {};
+  ShiTomasiDetector local;
+  ShiTomasiDetector& d = detector != nullptr ? *detector : local;
+  const std::vector<cv::Point2f> corners =
+      d.detect(mono8, mask, max_corners, static_cast<double>(min_dist_px));
   if (min_dist_px <= 0 || existing_px.empty()) return corners;
   const double min_dist_sq = static_cast<double>(min_dist_px) * min_dist_px;
   std::vector<cv::Point2f> kept;

@@ -78,6 +78,7 @@ TEST(ShippedConfig, EurocParsesToTheExpectedValues) {
   EXPECT_FALSE(e.visualize_imu_forward);
   EXPECT_DOUBLE_EQ(e.visualize_camera_size, 0.4);
   EXPECT_EQ(e.window_size, 10);
+  EXPECT_DOUBLE_EQ(e.solver_function_tolerance, 1e-4);  // optional key, absent from the file
 
   const auto g = vins::pose_graph::PoseGraphParams::fromConfig(reader);
   EXPECT_TRUE(g.loop_closure);
@@ -207,6 +208,9 @@ INSTANTIATE_TEST_SUITE_P(
         BrokenCase{"negative_freq", "freq: 10 ", "freq: -1 ", {"key 'freq'", "-1"}},
         BrokenCase{"empty_topic", "imu_topic: \"/imu0\"", "imu_topic: \"\"",
                    {"key 'imu_topic'", "non-empty"}},
+        BrokenCase{"solver_tolerance_out_of_range", "max_num_iterations: 8",
+                   "max_num_iterations: 8\nsolver_function_tolerance: 0.5",
+                   {"key 'solver_function_tolerance'", "0.5"}},
         BrokenCase{"malformed_yaml", "max_cnt: 150", "max_cnt: [150", {"malformed YAML"}}),
     [](const ::testing::TestParamInfo<BrokenCase>& info) { return info.param.name; });
 

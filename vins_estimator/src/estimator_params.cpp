@@ -80,6 +80,9 @@ EstimatorParams EstimatorParams::fromConfig(const ConfigReader& reader) {
     p.focal_length_px = reader.getDouble("virtual_focal_length");
   }
   if (reader.has("min_depth")) p.min_depth_m = reader.getDouble("min_depth");
+  if (reader.has("solver_function_tolerance")) {
+    p.solver_function_tolerance = reader.getDouble("solver_function_tolerance");
+  }
   validateFromFile(reader, [&] { p.validate(); });
   return p;
 }
@@ -109,6 +112,7 @@ void EstimatorParams::validate() const {
   requireInRange("window_size", window_size, 2, 100);
   requirePositive("virtual_focal_length", focal_length_px);
   requirePositive("min_depth", min_depth_m);
+  requireInRange("solver_function_tolerance", solver_function_tolerance, 1e-12, 0.1);
   const double orth_err =
       (R_b_c.transpose() * R_b_c - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   requireParam(orth_err < 1e-6 && R_b_c.determinant() > 0.0, "extrinsicRotation",
@@ -141,7 +145,8 @@ void EstimatorParams::print(std::ostream& os) const {
      << "  visualize_camera_size " << visualize_camera_size << " m\n"
      << "  window_size           " << window_size << "\n"
      << "  virtual_focal_length  " << focal_length_px << " px\n"
-     << "  min_depth             " << min_depth_m << " m\n";
+     << "  min_depth             " << min_depth_m << " m\n"
+     << "  solver_function_tolerance " << solver_function_tolerance << "\n";
 }
 
 std::string EstimatorParams::resultNoLoopPath() const {

@@ -257,6 +257,7 @@ void Estimator::optimize() {
   options.linear_solver_type = ceres::DENSE_SCHUR;
   options.trust_region_strategy_type = ceres::DOGLEG;
   options.max_num_iterations = params_.max_num_iterations;
+  options.function_tolerance = params_.solver_function_tolerance;
   if (options_.use_solver_time_limit) {
     options.max_solver_time_in_seconds =
         marginalization_ == Marginalization::kOld

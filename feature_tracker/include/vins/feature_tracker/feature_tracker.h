@@ -69,6 +69,7 @@ struct TrackerTimings {
   int detected = 0;
   int refined = 0;      ///< points re-aligned to their template
   int reanchored = 0;   ///< points whose alignment failed: template restarted at the LK position
+  double scored_fraction = 0.0;  ///< part of the image the detector scored (ShiTomasiDetector)
 };
 
 /// @brief The front end; see the file comment for the steps.
@@ -128,6 +129,7 @@ class FeatureTracker {
   KltOptions klt_;
   PatchRefineOptions refine_;
   PublishGate gate_;
+  ShiTomasiDetector detector_;
 
   std::vector<Track> tracks_;  ///< sorted by id
   std::vector<cv::Mat> prev_pyramid_;

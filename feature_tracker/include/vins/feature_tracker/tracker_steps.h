@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "vins/camera_models/camera.h"
+#include "vins/feature_tracker/shi_tomasi.h"
 
 namespace vins::tracker {
 
@@ -79,13 +80,15 @@ std::vector<std::size_t> selectWithMask(const std::vector<MaskCandidate>& candid
                                         const cv::Mat& base_mask, cv::Size image_size,
                                         int min_dist_px, cv::Mat* detection_mask);
 
-/// @brief Shi-Tomasi detection (cv::goodFeaturesToTrack: quality 0.01, block 3, min eigenvalue)
-/// of at most @p max_corners corners inside @p mask (may be empty), at least @p min_dist_px from
-/// each other; corners closer than @p min_dist_px to a point of @p existing_px (which the
-/// rasterized mask may let through by a fraction of a pixel) are dropped. Strongest first.
+/// @brief Shi-Tomasi detection (cv::goodFeaturesToTrack's corners: quality 0.01, block 3, min
+/// eigenvalue; see shi_tomasi.h) of at most @p max_corners corners inside @p mask (may be empty),
+/// at least @p min_dist_px from each other; corners closer than @p min_dist_px to a point of
+/// @p existing_px (which the rasterized mask may let through by a fraction of a pixel) are
+/// dropped. Strongest first. @p detector keeps its buffers between calls (null: a fresh one).
 std::vector<cv::Point2f> detectCorners(const cv::Mat& mono8, const cv::Mat& mask, int max_corners,
                                        int min_dist_px,
-                                       const std::vector<cv::Point2f>& existing_px);
+                                       const std::vector<cv::Point2f>& existing_px,
+                                       ShiTomasiDetector* detector = nullptr);
 
 /// @brief VINS-Mono's publishing-rate control, on integer-nanosecond stamps.
 ///

@@ -1,0 +1,295 @@
+#include "vins/feature_tracker/shi_tomasi.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+namespace vins::tracker {
+
+namespace {
+
+struct Candidate {
+  float score;
+  std::int32_t index;  ///< y * cols + x
+};
+
+/// Index @p i mirrored into [0, n) without repeating the edge (OpenCV's BORDER_REFLECT_101).
+int reflect101(int i, int n) {
+  if (n == 1) return 0;
+  while (i < 0 || i >= n) i = i < 0 ? -i : 2 * (n - 1) - i;
+  return i;
+}
+
+/// Sobel 3x3 gradients of the middle row of (r0, r1, r2) at columns 1 .. n, their products into
+/// xx, xy, yy [0, n).
+void sobelProducts(const unsigned char* __restrict r0, const unsigned char* __restrict r1,
+                   const unsigned char* __restrict r2, int n, std::int32_t* __restrict xx,
+                   std::int32_t* __restrict xy, std::int32_t* __restrict yy) {
+  for (int i = 0; i < n; ++i) {
+    const std::int32_t dx = (r0[i + 2] + 2 * r1[i + 2] + r2[i + 2]) - (r0[i] + 2 * r1[i] + r2[i]);
+    const std::int32_t dy = (r2[i] + 2 * r2[i + 1] + r2[i + 2]) - (r0[i] + 2 * r0[i + 1] + r0[i + 2]);
+    xx[i] = dx * dx;
+    xy[i] = dx * dy;
+    yy[i] = dy * dy;
+  }
+}
+
+/// Min-eigenvalue score of the 3x3-summed gradient covariance (Sobel 3x3) at every pixel of
+/// @p out_rect of @p mono8, into @p out (CV_32F, out_rect's size). Integer gradients and sums (a
+/// sum of nine squared Sobel values, at most 9 * 1020^2, is exact in int32 and in float), then
+/// l = (a + c) - sqrt((a - c)^2 + b^2) with a = Sxx / 2, b = Sxy, c = Syy / 2: OpenCV's
+/// cornerMinEigenVal up to its constant factor (1 / (4 * 3 * 255))^2 and rounding. At the image's
+/// edges as OpenCV: the Sobel reads the image mirrored (BORDER_REFLECT_101), the 3x3 sum reads
+/// the gradient products mirrored. One pass over the rows with three rows of products kept, each
+/// loop a plain array loop the compiler vectorizes.
+void minEigenScore(const cv::Mat& mono8, const cv::Rect& out_rect, cv::Mat* out,
+                   std::vector<std::int32_t>* scratch) {
+  const int cols = mono8.cols;
+  const int rows = mono8.rows;
+  const int w = out_rect.width;
+  const int h = out_rect.height;
+  // Gradient region: the real pixels among out_rect grown by 1; the Sobel reads 1 px more,
+  // mirrored at the image's edges (copyMakeBorder of an ROI reads the parent's pixels where
+  // there are some).
+  const cv::Rect grad = cv::Rect(out_rect.x - 1, out_rect.y - 1, w + 2, h + 2) &
+                        cv::Rect(0, 0, cols, rows);
+  cv::Mat padded;
+  cv::copyMakeBorder(mono8(grad), padded, 1, 1, 1, 1, cv::BORDER_REFLECT_101);
+  const int gw = w + 2;  // virtual gradient columns out_rect.x - 1 .. out_rect.x + w
+  const int n = grad.width;
+  const bool remap_cols = grad.x != out_rect.x - 1 || n != gw;
+  scratch->resize(static_cast<std::size_t>(gw) * 12 + static_cast<std::size_t>(n) * 3);
+  std::int32_t* base = scratch->data();
+  std::int32_t* ring[3][3];  // [slot][xx, xy, yy], gw entries each
+  for (int k = 0; k < 3; ++k) {
+    for (int q = 0; q < 3; ++q) ring[k][q] = base + static_cast<std::size_t>(gw) * (3 * k + q);
+  }
+  std::int32_t* vsum[3];  // the three rows summed, per product
+  for (int q = 0; q < 3; ++q) vsum[q] = base + static_cast<std::size_t>(gw) * (9 + q);
+  std::int32_t* tmp[3];  // products of one real row of the gradient region
+  for (int q = 0; q < 3; ++q) tmp[q] = base + static_cast<std::size_t>(gw) * 12 + static_cast<std::size_t>(n) * q;
+
+  // Products of virtual gradient row g (image row out_rect.y - 1 + g, mirrored) into slot g % 3.
+  auto gradientRow = [&](int g) {
+    const int r = reflect101(out_rect.y - 1 + g, rows) - grad.y;  // row in the gradient region
+    const unsigned char* r0 = padded.ptr<unsigned char>(r);
+    const unsigned char* r1 = padded.ptr<unsigned char>(r + 1);
+    const unsigned char* r2 = padded.ptr<unsigned char>(r + 2);
+    std::int32_t* xx = remap_cols ? tmp[0] : ring[g % 3][0];
+    std::int32_t* xy = remap_cols ? tmp[1] : ring[g % 3][1];
+    std::int32_t* yy = remap_cols ? tmp[2] : ring[g % 3][2];
+    sobelProducts(r0, r1, r2, n, xx, xy, yy);
+    if (!remap_cols) return;
+    for (int j = 0; j < gw; ++j) {
+      const int c = reflect101(out_rect.x - 1 + j, cols) - grad.x;
+      for (int q = 0; q < 3; ++q) ring[g % 3][q][j] = tmp[q][c];
+    }
+  };
+
+  out->create(h, w, CV_32F);
+  gradientRow(0);
+  gradientRow(1);
+  for (int y = 0; y < h; ++y) {
+    gradientRow(y + 2);
+    for (int q = 0; q < 3; ++q) {
+      const std::int32_t* __restrict p0 = ring[y % 3][q];
+      const std::int32_t* __restrict p1 = ring[(y + 1) % 3][q];
+      const std::int32_t* __restrict p2 = ring[(y + 2) % 3][q];
+      std::int32_t* __restrict v = vsum[q];
+      for (int i = 0; i < gw; ++i) v[i] = p0[i] + p1[i] + p2[i];
+    }
+    const std::int32_t* __restrict vxx = vsum[0];
+    const std::int32_t* __restrict vxy = vsum[1];
+    const std::int32_t* __restrict vyy = vsum[2];
+    float* __restrict o = out->ptr<float>(y);
+    for (int i = 0; i < w; ++i) {
+      const float a = 0.5f * static_cast<float>(vxx[i] + vxx[i + 1] + vxx[i + 2]);
+      const float b = static_cast<float>(vxy[i] + vxy[i + 1] + vxy[i + 2]);
+      const float c = 0.5f * static_cast<float>(vyy[i] + vyy[i + 1] + vyy[i + 2]);
+      o[i] = (a + c) - std::sqrt((a - c) * (a - c) + b * b);
+    }
+  }
+}
+
+cv::Rect grown(const cv::Rect& r, int by, const cv::Size& size) {
+  const int x0 = std::max(0, r.x - by);
+  const int y0 = std::max(0, r.y - by);
+  const int x1 = std::min(size.width, r.x + r.width + by);
+  const int y1 = std::min(size.height, r.y + r.height + by);
+  return cv::Rect(x0, y0, x1 - x0, y1 - y0);
+}
+
+}  // namespace
+
+cv::Mat shiTomasiScore(const cv::Mat& mono8, const cv::Rect& rect) {
+  if (mono8.empty() || mono8.type() != CV_8UC1) {
+    throw std::invalid_argument("shiTomasiScore: the image must be CV_8UC1");
+  }
+  if ((rect & cv::Rect(0, 0, mono8.cols, mono8.rows)) != rect || rect.empty()) {
+    throw std::invalid_argument("shiTomasiScore: the rectangle must lie inside the image");
+  }
+  cv::Mat out;
+  std::vector<std::int32_t> scratch;
+  minEigenScore(mono8, rect, &out, &scratch);
+  return out;
+}
+
+std::vector<cv::Point2f> ShiTomasiDetector::detect(const cv::Mat& mono8, const cv::Mat& mask,
+                                                   int max_corners, double min_dist_px) {
+  if (mono8.empty() || mono8.type() != CV_8UC1) {
+    throw std::invalid_argument("ShiTomasiDetector: the image must be CV_8UC1");
+  }
+  if (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != mono8.size())) {
+    throw std::invalid_argument("ShiTomasiDetector: the mask must be CV_8UC1 of the image's size");
+  }
+  const cv::Size size = mono8.size();
+  const int cols = size.width;
+  const int rows = size.height;
+  const int tile = std::max(8, options_.tile_px);
+  const int tiles_x = (cols + tile - 1) / tile;
+  const int tiles_y = (rows + tile - 1) / tile;
+
+  tile_usable_.assign(static_cast<std::size_t>(tiles_x) * tiles_y, 0);
+  for (int ty = 0; ty < tiles_y; ++ty) {
+    for (int tx = 0; tx < tiles_x; ++tx) {
+      const cv::Rect r(tx * tile, ty * tile, std::min(tile, cols - tx * tile),
+                       std::min(tile, rows - ty * tile));
+      tile_usable_[static_cast<std::size_t>(ty) * tiles_x + tx] =
+          (mask.empty() || cv::countNonZero(mask(r)) > 0) ? 1 : 0;
+    }
+  }
+
+  // 1. The runs to score: consecutive usable tiles of one tile row, or the whole image when
+  // every tile is usable.
+  std::vector<cv::Rect> runs;
+  if (std::all_of(tile_usable_.begin(), tile_usable_.end(), [](unsigned char u) { return u; })) {
+    runs.emplace_back(0, 0, cols, rows);
+  } else {
+    for (int ty = 0; ty < tiles_y; ++ty) {
+      int tx = 0;
+      while (tx < tiles_x) {
+        if (tile_usable_[static_cast<std::size_t>(ty) * tiles_x + tx] == 0) {
+          ++tx;
+          continue;
+        }
+        const int first = tx;
+        while (tx < tiles_x && tile_usable_[static_cast<std::size_t>(ty) * tiles_x + tx] != 0) {
+          ++tx;
+        }
+        runs.emplace_back(first * tile, ty * tile, std::min(tx * tile, cols) - first * tile,
+                          std::min(tile, rows - ty * tile));
+      }
+    }
+  }
+
+  // 2. Score them, and the best score over their usable pixels.
+  score_.create(size, CV_32F);
+  double best = -std::numeric_limits<double>::infinity();
+  std::int64_t scored_px = 0;
+  for (const cv::Rect& inner : runs) {
+    const cv::Rect needed = grown(inner, 1, size);  // the 3x3 maximum test reads 1 px around
+    if (needed.size() == size) {
+      minEigenScore(mono8, needed, &score_, &scratch_);
+    } else {
+      minEigenScore(mono8, needed, &run_score_, &scratch_);
+      run_score_.copyTo(score_(needed));
+    }
+    scored_px += needed.area();
+    double run_best = 0.0;
+    if (mask.empty()) {
+      cv::minMaxLoc(score_(inner), nullptr, &run_best);
+    } else {
+      cv::minMaxLoc(score_(inner), nullptr, &run_best, nullptr, nullptr, mask(inner));
+    }
+    best = std::max(best, run_best);
+  }
+  scored_fraction_ = static_cast<double>(scored_px) / (static_cast<double>(cols) * rows);
+  std::vector<cv::Point2f> corners;
+  if (runs.empty()) return corners;
+
+  // 3. Candidates: usable local maxima above the threshold (OpenCV's threshold-to-zero, 3x3
+  // dilation and equality test, in one pass: for a score above the threshold they amount to
+  // "not below any neighbour").
+  const float threshold = static_cast<float>(best * options_.quality);
+  std::vector<Candidate> candidates;
+  for (const cv::Rect& r : runs) {
+    const int y0 = std::max(1, r.y);
+    const int y1 = std::min(rows - 2, r.y + r.height - 1);
+    const int x0 = std::max(1, r.x);
+    const int x1 = std::min(cols - 2, r.x + r.width - 1);
+    if (x1 < x0) continue;
+    const int n = x1 - x0 + 1;
+    peak_row_.resize(static_cast<std::size_t>(n));
+    for (int y = y0; y <= y1; ++y) {
+      const float* up = score_.ptr<float>(y - 1) + x0;
+      const float* mid = score_.ptr<float>(y) + x0;
+      const float* down = score_.ptr<float>(y + 1) + x0;
+      unsigned char* peak = peak_row_.data();
+      // Branch-free, so that the compiler vectorizes it; the rare peaks are collected after.
+      for (int i = 0; i < n; ++i) {
+        const float v = mid[i];
+        peak[i] = static_cast<unsigned char>(
+            (v > threshold) & (v != 0.0f) & (v >= up[i - 1]) & (v >= up[i]) & (v >= up[i + 1]) &
+            (v >= mid[i - 1]) & (v >= mid[i + 1]) & (v >= down[i - 1]) & (v >= down[i]) &
+            (v >= down[i + 1]));
+      }
+      const unsigned char* m = mask.empty() ? nullptr : mask.ptr<unsigned char>(y) + x0;
+      for (int i = 0; i < n; ++i) {
+        if (peak[i] != 0 && (m == nullptr || m[i] != 0)) {
+          candidates.push_back({mid[i], y * cols + x0 + i});
+        }
+      }
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+    if (a.score != b.score) return a.score > b.score;
+    return a.index > b.index;
+  });
+
+  // 4. Strongest first, at least min_dist from every corner taken (checked in the 3x3 cells of
+  // a grid of min_dist cells around the candidate, as OpenCV does).
+  const std::size_t limit =
+      max_corners > 0 ? static_cast<std::size_t>(max_corners) : candidates.size();
+  if (min_dist_px < 1.0) {
+    for (const Candidate& c : candidates) {
+      if (corners.size() == limit) break;
+      corners.emplace_back(static_cast<float>(c.index % cols), static_cast<float>(c.index / cols));
+    }
+    return corners;
+  }
+  const int cell = cvRound(min_dist_px);
+  const int grid_w = (cols + cell - 1) / cell;
+  const int grid_h = (rows + cell - 1) / cell;
+  std::vector<std::vector<cv::Point2f>> grid(static_cast<std::size_t>(grid_w) * grid_h);
+  const double min_dist_sq = min_dist_px * min_dist_px;
+  for (const Candidate& c : candidates) {
+    const int x = c.index % cols;
+    const int y = c.index / cols;
+    const int cx = x / cell;
+    const int cy = y / cell;
+    bool free = true;
+    for (int gy = std::max(0, cy - 1); free && gy <= std::min(grid_h - 1, cy + 1); ++gy) {
+      for (int gx = std::max(0, cx - 1); free && gx <= std::min(grid_w - 1, cx + 1); ++gx) {
+        for (const cv::Point2f& p : grid[static_cast<std::size_t>(gy) * grid_w + gx]) {
+          const float dx = static_cast<float>(x) - p.x;
+          const float dy = static_cast<float>(y) - p.y;
+          if (dx * dx + dy * dy < min_dist_sq) {
+            free = false;
+            break;
+          }
+        }
+      }
+    }
+    if (!free) continue;
+    const cv::Point2f p(static_cast<float>(x), static_cast<float>(y));
+    grid[static_cast<std::size_t>(cy) * grid_w + cx].push_back(p);
+    corners.push_back(p);
+    if (corners.size() == limit) break;
+  }
+  return corners;
+}
+
+}  // namespace vins::tracker
