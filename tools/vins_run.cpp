@@ -17,7 +17,7 @@ void usage(std::ostream& os) {
   os << "usage: vins_run --config <config.yaml> --dataset <folder holding mav0/, or a .bag> "
         "[--out <dir>]\n"
         "       [--no-progress] [--solver-time-limit] [--covariance] [--vocabulary FILE]\n"
-        "       [--save-map]\n"
+        "       [--save-map] [--opencv-threads N]\n"
         "  A bag (ROS builds only) is read on the config's image_topic and imu_topic.\n"
         "  Writes <dir>/vins_result_no_loop.csv (t_ns,p,q,v per frame), summary.json and, when the\n"
         "  extrinsic is estimated, extrinsic_parameter.csv. --out overrides output_path.\n"
@@ -31,7 +31,9 @@ void usage(std::ostream& os) {
         "  pose_graph node does (none there: a new one, with a note); its keyframes come first in\n"
         "  vins_result_loop.csv (summary.json: map_keyframes_loaded, loops_to_map).\n"
         "  --save-map (loop_closure 1) saves the pose graph to pose_graph_save_path at the end,\n"
-        "  replacing a map there (the node's ~save_map service); without it nothing is saved.\n";
+        "  replacing a map there (the node's ~save_map service); without it nothing is saved.\n"
+        "  --opencv-threads N: OpenCV's worker threads during the run (default 1: one core, as\n"
+        "  the per-module table reports; 0: OpenCV's default, which adds CPU time).\n";
 }
 
 }  // namespace
@@ -67,6 +69,17 @@ int main(int argc, char** argv) {
       options.save_map = true;
     } else if (a == "--vocabulary") {
       options.vocabulary_path = value();
+    } else if (a == "--opencv-threads") {
+      const std::string v = value();
+      try {
+        options.opencv_threads = std::stoi(v);
+      } catch (const std::exception&) {
+        options.opencv_threads = -1;
+      }
+      if (options.opencv_threads < 0) {
+        std::cerr << "vins_run: --opencv-threads takes an integer >= 0, got '" << v << "'\n";
+        return 2;
+      }
     } else if (a.find(":=") != std::string::npos) {
       continue;  // ROS remappings from rosrun/roslaunch
     } else {

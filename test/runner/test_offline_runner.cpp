@@ -3,11 +3,14 @@
 #include "vins_test/temp_dir.h"
 #include <gtest/gtest.h>
 
+#include <opencv2/core/utility.hpp>
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <opencv2/core/utility.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -46,8 +49,9 @@ class OfflineRunnerTest : public ::testing::Test {
     fs::remove_all(*root_);
     delete root_;
   }
-  static RunSummary run(const std::string& out) {
+  static RunSummary run(const std::string& out, int opencv_threads = 1) {
     RunnerOptions options;
+    options.opencv_threads = opencv_threads;
     options.config_path = (*root_ / "seq" / "vins_config.yaml").string();
     options.dataset_path = (*root_ / "seq").string();
     options.out_dir = (*root_ / out).string();
@@ -136,8 +140,11 @@ TEST_F(OfflineRunnerTest, InitializesTracksAndWritesTheOriginalsFiles) {
 }
 
 TEST_F(OfflineRunnerTest, IsDeterministic) {
+  const int threads_before = cv::getNumThreads();
   run("out_b");
-  run("out_c");
+  EXPECT_EQ(cv::getNumThreads(), threads_before);  // the run's setting is undone
+  run("out_c", /*opencv_threads=*/0);              // OpenCV's own pool: the same bytes
+  EXPECT_EQ(cv::getNumThreads(), threads_before);
   const std::string b = readAll(*root_ / "out_b" / "vins_result_no_loop.csv");
   EXPECT_FALSE(b.empty());
   EXPECT_EQ(b, readAll(*root_ / "out_c" / "vins_result_no_loop.csv"));

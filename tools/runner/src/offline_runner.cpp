@@ -12,6 +12,7 @@
 #include <iostream>
 #include <iterator>
 #include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
 #include <sstream>
 #include <unistd.h>
 #include <utility>
@@ -147,6 +148,12 @@ void progressBar(double fraction, double data_t_s) {
 }  // namespace
 
 RunSummary runOffline(const RunnerOptions& options) {
+  // OpenCV's worker threads for this run only.
+  struct OpenCvThreads {
+    int saved = cv::getNumThreads();
+    explicit OpenCvThreads(int n) { cv::setNumThreads(n == 0 ? -1 : n); }
+    ~OpenCvThreads() { cv::setNumThreads(saved); }
+  } opencv_threads(options.opencv_threads);
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = cpuSeconds();
   const ConfigReader reader(options.config_path);

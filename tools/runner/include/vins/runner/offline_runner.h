@@ -27,6 +27,11 @@ struct RunnerOptions {
   /// With loop_closure 1: save the pose graph (map_io.h) to the config's pose_graph_save_path at
   /// the end of the run, replacing a map there (the node's ~save_map service / save_on_shutdown).
   bool save_map = false;
+  /// cv::setNumThreads during the run (restored after). 1: every step on the calling thread, as
+  /// the per-module table reports; 0: OpenCV's default pool, which spreads CLAHE, the pyramids
+  /// and LK over the cores (same output; on `short`, 2 cores, 10-25 % less wall time, CPU time
+  /// within the +-15 % spread between runs).
+  int opencv_threads = 1;
 };
 
 /// @brief Median and 95th percentile of a per-frame time [ms].
