@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "vins/camera_models/camera.h"
+#include "vins/common/sample_stats.h"
 #include "vins/feature_tracker/feature_tracker.h"
 #include "vins/feature_tracker/shi_tomasi.h"
 #include "vins/feature_tracker/tracker_steps.h"
@@ -42,21 +43,6 @@ std::vector<std::pair<std::int64_t, std::string>> readCsv(const std::string& cam
     out.emplace_back(std::stoll(line.substr(0, comma)), cam_dir + "/data/" + name);
   }
   return out;
-}
-
-struct Stat {
-  double median = 0.0, p95 = 0.0, mean = 0.0;
-};
-
-Stat stats(std::vector<double> v) {
-  Stat s;
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  s.median = v[v.size() / 2];
-  s.p95 = v[std::min(v.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(v.size())))];
-  for (double x : v) s.mean += x;
-  s.mean /= static_cast<double>(v.size());
-  return s;
 }
 
 }  // namespace
@@ -137,8 +123,9 @@ int main(int argc, char** argv) {
     std::printf(
         "\n%s: %.1f points tracked, %.1f detected and %.2f re-anchored per frame, detection "
         "ran on %zu of %zu frames, scoring %.0f %% of the image\n",
-        title, stats(npts).mean, stats(ndet).mean, stats(nre).mean, det_needed.size(),
-        det.size(), 100.0 * stats(scored).mean);
+        title, vins::sampleStats(npts).mean, vins::sampleStats(ndet).mean,
+        vins::sampleStats(nre).mean, det_needed.size(), det.size(),
+        100.0 * vins::sampleStats(scored).mean);
     std::printf("%-34s %10s %10s %10s\n", "step [ms per frame]", "median", "p95", "mean");
     const std::pair<const char*, std::vector<double>*> rows[] = {
         {"CLAHE", &eq},
@@ -150,7 +137,7 @@ int main(int argc, char** argv) {
         {"  on frames that detected", &det_needed},
         {"total", &total}};
     for (const auto& [name, v] : rows) {
-      const Stat s = stats(*v);
+      const vins::SampleStats s = vins::sampleStats(*v);
       std::printf("%-34s %10.3f %10.3f %10.3f\n", name, s.median, s.p95, s.mean);
     }
   };
@@ -169,7 +156,8 @@ int main(int argc, char** argv) {
       std::vector<vins::tracker::MaskCandidate> cand;
       for (const auto& p : f.points) {
         cand.push_back({p.id, p.track_count,
-                        cv::Point2f(static_cast<float>(p.uv_px.x()), static_cast<float>(p.uv_px.y()))});
+                        cv::Point2f(static_cast<float>(p.uv_px.x()),
+                                    static_cast<float>(p.uv_px.y()))});
       }
       cv::Mat mask;
       vins::tracker::selectWithMask(cand, cv::Mat(), images[i].size(), params.min_dist_px, &mask);
@@ -194,12 +182,12 @@ int main(int argc, char** argv) {
     std::printf(
         "\nShi-Tomasi alone on the tracker's detection masks (%zu images, %.0f %% of the image "
         "scored, %zu with other corners)\n",
-        images.size(), 100.0 * stats(frac).mean, differing);
+        images.size(), 100.0 * vins::sampleStats(frac).mean, differing);
     std::printf("%-34s %10s %10s %10s\n", "detector [ms per image]", "median", "p95", "mean");
     for (const auto& [name, v] : {std::pair<const char*, std::vector<double>*>{
                                       "cv::goodFeaturesToTrack", &t_cv},
                                   {"ShiTomasiDetector", &t_ours}}) {
-      const Stat st = stats(*v);
+      const vins::SampleStats st = vins::sampleStats(*v);
       std::printf("%-34s %10.3f %10.3f %10.3f\n", name, st.median, st.p95, st.mean);
     }
   }

@@ -29,8 +29,10 @@ void sobelProducts(const unsigned char* __restrict r0, const unsigned char* __re
                    const unsigned char* __restrict r2, int n, std::int32_t* __restrict xx,
                    std::int32_t* __restrict xy, std::int32_t* __restrict yy) {
   for (int i = 0; i < n; ++i) {
-    const std::int32_t dx = (r0[i + 2] + 2 * r1[i + 2] + r2[i + 2]) - (r0[i] + 2 * r1[i] + r2[i]);
-    const std::int32_t dy = (r2[i] + 2 * r2[i + 1] + r2[i + 2]) - (r0[i] + 2 * r0[i + 1] + r0[i + 2]);
+    const std::int32_t dx =
+        (r0[i + 2] + 2 * r1[i + 2] + r2[i + 2]) - (r0[i] + 2 * r1[i] + r2[i]);
+    const std::int32_t dy =
+        (r2[i] + 2 * r2[i + 1] + r2[i + 2]) - (r0[i] + 2 * r0[i + 1] + r0[i + 2]);
     xx[i] = dx * dx;
     xy[i] = dx * dy;
     yy[i] = dy * dy;
@@ -70,7 +72,9 @@ void minEigenScore(const cv::Mat& mono8, const cv::Rect& out_rect, cv::Mat* out,
   std::int32_t* vsum[3];  // the three rows summed, per product
   for (int q = 0; q < 3; ++q) vsum[q] = base + static_cast<std::size_t>(gw) * (9 + q);
   std::int32_t* tmp[3];  // products of one real row of the gradient region
-  for (int q = 0; q < 3; ++q) tmp[q] = base + static_cast<std::size_t>(gw) * 12 + static_cast<std::size_t>(n) * q;
+  for (int q = 0; q < 3; ++q) {
+    tmp[q] = base + static_cast<std::size_t>(gw) * 12 + static_cast<std::size_t>(n) * q;
+  }
 
   // Products of virtual gradient row g (image row out_rect.y - 1 + g, mirrored) into slot g % 3.
   auto gradientRow = [&](int g) {

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "vins/camera_models/pinhole_camera.h"
+#include "vins/common/sample_stats.h"
 #include "vins/pose_graph/keyframe_database.h"
 #include "vins/pose_graph/loop_detector.h"
 #include "vins/pose_graph/pose_graph.h"
@@ -55,21 +56,8 @@ std::vector<fs::path> pngs(const fs::path& dir) {
   return files;
 }
 
-struct Stats {
-  double median = 0.0, p95 = 0.0, mean = 0.0;
-};
-Stats stats(std::vector<double> v) {
-  Stats s;
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  s.median = v[v.size() / 2];
-  s.p95 = v[std::min(v.size() - 1, static_cast<size_t>(0.95 * static_cast<double>(v.size())))];
-  for (double x : v) s.mean += x;
-  s.mean /= static_cast<double>(v.size());
-  return s;
-}
 void row(const char* name, const std::vector<double>& ms) {
-  const Stats s = stats(ms);
+  const vins::SampleStats s = vins::sampleStats(ms);
   std::printf("%-52s %9.3f %9.3f %9.3f %7zu\n", name, s.median, s.p95, s.mean, ms.size());
 }
 

@@ -98,7 +98,8 @@ TEST(ShiTomasi, ScoreIsOpenCVsMinEigenvalue) {
     double worst = 0.0;
     for (int y = 0; y < img.rows; ++y) {
       for (int x = 0; x < img.cols; ++x) {
-        worst = std::max(worst, std::abs(ours.at<float>(y, x) * scale * scale - ref.at<float>(y, x)));
+        const double d = ours.at<float>(y, x) * scale * scale - ref.at<float>(y, x);
+        worst = std::max(worst, std::abs(d));
       }
     }
     // Float rounding of near-cancelling terms only: far below the 1 % quality threshold.
