@@ -188,6 +188,10 @@ ImageVerdict ImageGuard::check(std::int64_t t_ns, const cv::Mat& image, std::str
   ++counts_.accepted;
   if (clock_reset) {
     ++counts_.clock_resets;
+    for (RateLimitedCounter* log : {&log_empty_, &log_type_, &log_size_, &log_duplicate_,
+                                    &log_out_of_order_, &log_uniform_, &log_frozen_}) {
+      log->rearm();
+    }
     if (message != nullptr) {
       *message = "image at " + stampText(t_ns) + ": the clock went back for " +
                  std::to_string(options_.clock_reset_images) +

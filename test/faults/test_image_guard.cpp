@@ -175,6 +175,20 @@ TEST(ImageGuard, AClockThatGoesBackForGoodRestartsTheTracker) {
   EXPECT_EQ(g.check(t_new + 3 * kDt, texture(13)), ImageVerdict::kAccepted);
 }
 
+TEST(ImageGuard, ALoopingBagLogsEachJumpBack) {
+  // rosbag play --loop: the first image dropped at each jump back says so, on every loop.
+  ImageGuard g(options());
+  for (int loop = 0; loop < 3; ++loop) {
+    for (int i = loop == 0 ? 0 : 3; i < 20; ++i) g.check(kT0 + i * kDt, texture(i));
+    std::string msg;
+    EXPECT_EQ(g.check(kT0, texture(30), &msg), ImageVerdict::kOutOfOrder) << loop;
+    EXPECT_FALSE(msg.empty()) << "loop " << loop << ": the drop was not logged";
+    EXPECT_EQ(g.check(kT0 + kDt, texture(31)), ImageVerdict::kOutOfOrder);
+    EXPECT_EQ(g.check(kT0 + 2 * kDt, texture(32)), ImageVerdict::kAcceptedClockReset);
+  }
+  EXPECT_EQ(g.counts().clock_resets, 3);
+}
+
 TEST(ImageGuard, RejectsInvalidOptions) {
   ImageGuardOptions o = options();
   o.min_intensity_std = -1.0;

@@ -212,6 +212,22 @@ TEST(ImuGuard, AClockThatGoesBackForGoodIsAcceptedAfterARunOfSamples) {
   EXPECT_EQ(h.check(sampleAt(t)), ImuVerdict::kAccepted);
 }
 
+TEST(ImuGuard, ALoopingBagLogsEachJumpBack) {
+  // rosbag play --loop: the same 2 s of stamps again and again. Each jump back must show its
+  // dropped-sample line, not only the first (the line's data time is the same on every loop).
+  ImuGuardOptions o;
+  o.clock_reset_samples = 5;
+  ImuGuard g(o);
+  for (int loop = 0; loop < 3; ++loop) {
+    feedRegular(&g, kT0 + (loop == 0 ? 0 : 5 * kDt), loop == 0 ? 400 : 395);
+    std::string msg;
+    EXPECT_EQ(g.check(sampleAt(kT0), &msg), ImuVerdict::kOutOfOrder) << loop;
+    EXPECT_NE(msg.find("sample dropped"), std::string::npos) << "loop " << loop << ": " << msg;
+    for (int i = 1; i < 5; ++i) g.check(sampleAt(kT0 + i * kDt));  // the 5th accepts the clock
+  }
+  EXPECT_EQ(g.counts().clock_resets, 3);
+}
+
 TEST(ImuGuard, MessagesAreRateLimitedByDataTime) {
   ImuGuardOptions o;
   o.log_period_s = 1.0;

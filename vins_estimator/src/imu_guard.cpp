@@ -153,6 +153,10 @@ ImuVerdict ImuGuard::checkStamp(const ImuSample& sample, std::string* message) {
       ++counts_.clock_resets;
       const int64_t before = *last_ns_;
       held_ns_.reset();
+      for (RateLimitedCounter* log : {&log_non_finite_, &log_out_of_range_, &log_duplicate_,
+                                      &log_out_of_order_, &log_gap_bridged_, &log_stamp_jump_}) {
+        log->rearm();
+      }
       restartMessage("the clock went back from " + stampText(before) + " to " + stampText(t) +
                          " for " + std::to_string(back_run_) +
                          " samples in a row: accepting the new clock, re-initializing",

@@ -30,6 +30,11 @@ class RateLimitedCounter {
     return due;
   }
 
+  /// @brief The next occurrence gets a line whatever its stamp (after the stream's clock was
+  /// reset: a looping bag reaches the same stamps again, and the first line of each kind must not
+  /// be swallowed as a repeat of the last loop's). Counts are kept.
+  void rearm() { last_line_ns_ = kNever; }
+
   /// @brief Occurrences so far.
   std::int64_t count() const { return count_; }
   /// @brief Occurrences not reported by a line (since the last line).
