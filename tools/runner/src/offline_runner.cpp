@@ -21,6 +21,7 @@
 #include "vins/camera_models/camera.h"
 #include "vins/common/config_reader.h"
 #include "vins/common/rate_limited_log.h"
+#include "vins/common/sample_stats.h"
 #include "vins/estimator/estimator.h"
 #include "vins/estimator/measurement_sync.h"
 #include "vins/feature_tracker/feature_tracker.h"
@@ -37,17 +38,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-TimingStat stat(std::vector<double> v) {
-  TimingStat s;
-  s.count = v.size();
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  s.median_ms = v[v.size() / 2];
-  s.p95_ms = v[std::min(v.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(v.size())))];
-  double sum = 0.0;
-  for (double x : v) sum += x;
-  s.mean_ms = sum / static_cast<double>(v.size());
-  return s;
+TimingStat stat(const std::vector<double>& v) {
+  const SampleStats s = sampleStats(v);
+  TimingStat t;
+  t.median_ms = s.median;
+  t.p95_ms = s.p95;
+  t.mean_ms = s.mean;
+  t.count = v.size();
+  return t;
 }
 
 /// The vocabulary: --vocabulary, else the source tree's, else the installed one.
