@@ -6,13 +6,13 @@
 //    message arriving then waits for it): reset() plus K propagate() calls, K = 10 and 40
 //    (50 ms and 200 ms of 200 Hz IMU behind the solve).
 // Prints median and 95th percentile in microseconds.
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <vector>
 
+#include "vins/common/sample_stats.h"
 #include "vins/estimator/imu_propagator.h"
 #include "vins/estimator/imu_types.h"
 
@@ -36,10 +36,9 @@ std::vector<est::ImuSample> makeImu(int n) {
   return imu;
 }
 
-void print(const char* name, std::vector<double> us) {
-  std::sort(us.begin(), us.end());
-  std::printf("%-42s %10.3f %10.3f %8zu\n", name, us[us.size() / 2], us[us.size() * 95 / 100],
-              us.size());
+void print(const char* name, const std::vector<double>& us) {
+  const vins::SampleStats s = vins::sampleStats(us);
+  std::printf("%-42s %10.3f %10.3f %8zu\n", name, s.median, s.p95, us.size());
 }
 
 }  // namespace
