@@ -13,16 +13,29 @@
 // keyframe, and the 2D-2D verification. Prints median and 95th percentile, and the memory of a
 // keyframe held in the loop-detection database and of one dropped from it (a vertex only).
 //
+//   vins_pose_graph_bench --optimize N [--window W] [--lap L]
+//
+// Optimize mode (no images): the 4-DOF pose graph of N keyframes flown in laps of L (default
+// 200) around a circle, VIO with drift (a random walk of the relative motions), a loop from every
+// 4th keyframe after the first lap to the same place on the first lap (where a database
+// downsampled by place holds its keyframes), optimize() after each loop as the runner does, with
+// optimization_window W (default 0: unbounded, the original). Prints per 1/8 of the run: nodes,
+// anchors, solve time median / p95, the process's VmRSS and peak, and the position RMSE of the
+// corrected keyframes against the truth.
+//
 // Retrieval mode: images of DB_DIR and QUERY_DIR are paired by sorted order (the same places,
 // e.g. from vins_pg_render_views with and without --jitter); prints recall@1 (the query's own
 // place ranked first) and the mean best and second scores.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <memory>
+#include <random>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -108,6 +121,96 @@ int retrieval(const Vocabulary& voc, const fs::path& db_dir, const fs::path& que
   return 0;
 }
 
+long statusKb(const char* key) {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (f == nullptr) return -1;
+  char line[256];
+  long kb = -1;
+  const size_t n = std::strlen(key);
+  while (std::fgets(line, sizeof(line), f) != nullptr) {
+    if (std::strncmp(line, key, n) == 0) kb = std::atol(line + n);
+  }
+  std::fclose(f);
+  return kb;
+}
+
+Eigen::Isometry3d truthPose(int k, int lap) {
+  const double a = 2.0 * M_PI * k / lap;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() =
+      Eigen::Vector3d(4.0 * std::cos(a), 4.0 * std::sin(a), 1.0 + 0.3 * std::sin(3 * a));
+  T.linear() = (Eigen::AngleAxisd(a + M_PI / 2, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  return T;
+}
+
+int optimizeMode(int num_keyframes, int window, int lap) {
+  PoseGraphOptimizerParams params;
+  params.optimization_window = window;
+  PoseGraph graph(params);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  auto perturbation = [&](double sigma_m, double sigma_deg, double yaw_bias_deg) {
+    Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+    D.translation() = sigma_m * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+    const Eigen::Vector3d w = sigma_deg * M_PI / 180.0 *
+                              Eigen::Vector3d(0.1 * gauss(rng), 0.1 * gauss(rng), gauss(rng));
+    const Eigen::Vector3d axis = w.norm() > 0 ? w.normalized() : Eigen::Vector3d::UnitZ();
+    D.linear() = (Eigen::AngleAxisd(yaw_bias_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()) *
+                  Eigen::AngleAxisd(w.norm(), axis))
+                     .toRotationMatrix();
+    return D;
+  };
+  std::printf("optimize: %d keyframes, laps of %d, optimization_window %d, solver %s\n\n",
+              num_keyframes, lap, window, poseGraphLinearSolverName());
+  std::printf("%10s %7s %7s %8s %10s %10s %10s %10s %12s %12s\n", "keyframes", "loops", "nodes",
+              "anchors", "solve med", "solve p95", "VmRSS", "VmHWM", "pos RMSE", "last lap");
+  std::printf("%10s %7s %7s %8s %10s %10s %10s %10s %12s %12s\n", "", "", "(last)", "(last)",
+              "[ms]", "[ms]", "[MB]", "[MB]", "[m]", "[m]");
+  Eigen::Isometry3d T_vio = truthPose(0, lap);
+  std::vector<double> solve_ms;
+  PoseGraphSolution last;
+  double total_s = 0.0;
+  for (int k = 0; k < num_keyframes; ++k) {
+    if (k > 0) {
+      const Eigen::Isometry3d rel = truthPose(k - 1, lap).inverse() * truthPose(k, lap);
+      T_vio = T_vio * rel * perturbation(0.004, 0.02, 0.003);
+    }
+    graph.addKeyframe(k, 1000000000LL * k / 8, T_vio);
+    if (k >= lap + 50 && k % 4 == 0) {
+      const int old = k % lap;
+      const Eigen::Isometry3d T_old_query =
+          truthPose(old, lap).inverse() * truthPose(k, lap) * perturbation(0.01, 0.1, 0.0);
+      graph.addLoop(k, old, T_old_query);
+      const auto t0 = Clock::now();
+      last = graph.optimize();
+      const double ms = msSince(t0);
+      solve_ms.push_back(ms);
+      total_s += ms * 1e-3;
+    }
+    const int step = std::max(1, num_keyframes / 8);
+    if ((k + 1) % step == 0 || k + 1 == num_keyframes) {
+      double se = 0.0, se_lap = 0.0;
+      for (const auto& [index, kf] : graph.keyframes()) {
+        const double e2 =
+            (kf.T_w_b.translation() - truthPose(index, lap).translation()).squaredNorm();
+        se += e2;
+        if (index > k - lap) se_lap += e2;
+      }
+      const vins::SampleStats st = vins::sampleStats(solve_ms);
+      std::printf("%10d %7d %7d %8d %10.2f %10.2f %10.1f %10.1f %12.4f %12.4f\n", k + 1,
+                  graph.numLoops(), last.num_nodes, last.num_anchors, st.median, st.p95,
+                  statusKb("VmRSS:") / 1024.0, statusKb("VmHWM:") / 1024.0,
+                  std::sqrt(se / static_cast<double>(graph.size())),
+                  std::sqrt(se_lap / std::min<double>(lap, graph.size())));
+      solve_ms.clear();
+    }
+  }
+  std::printf("\ntotal optimize time %.2f s\n", total_s);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -115,6 +218,7 @@ int main(int argc, char** argv) {
   std::string images = std::string(VINS_SHARED_DATA_DIR) + "/euroc_micro_v1_01/mav0/cam0/data";
   std::string retrieval_db, retrieval_q;
   int num_keyframes = 1000;
+  int optimize_keyframes = 0, window = 0, lap = 200;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--vocabulary" && i + 1 < argc) {
@@ -123,17 +227,25 @@ int main(int argc, char** argv) {
       images = argv[++i];
     } else if (a == "--keyframes" && i + 1 < argc) {
       num_keyframes = std::atoi(argv[++i]);
+    } else if (a == "--optimize" && i + 1 < argc) {
+      optimize_keyframes = std::atoi(argv[++i]);
+    } else if (a == "--window" && i + 1 < argc) {
+      window = std::atoi(argv[++i]);
+    } else if (a == "--lap" && i + 1 < argc) {
+      lap = std::atoi(argv[++i]);
     } else if (a == "--retrieval" && i + 2 < argc) {
       retrieval_db = argv[++i];
       retrieval_q = argv[++i];
     } else {
       std::fprintf(stderr,
                    "usage: vins_pose_graph_bench [--vocabulary FILE] [--images DIR] "
-                   "[--keyframes N] | [--vocabulary FILE] --retrieval DB_DIR QUERY_DIR\n");
+                   "[--keyframes N] | [--vocabulary FILE] --retrieval DB_DIR QUERY_DIR | "
+                   "--optimize N [--window W] [--lap L]\n");
       return 2;
     }
   }
   try {
+    if (optimize_keyframes > 0) return optimizeMode(optimize_keyframes, window, std::max(lap, 60));
     cv::setNumThreads(1);
     auto t0 = Clock::now();
     auto voc = std::make_shared<const Vocabulary>(Vocabulary::load(voc_path));

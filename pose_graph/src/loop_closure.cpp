@@ -25,6 +25,7 @@ LoopClosureParams LoopClosureParams::fromPoseGraphParams(const PoseGraphParams& 
   out.skip_dis_m = p.skip_dis_m;
   out.database_min_dis_m = p.database_min_dis_m;
   out.database_min_angle_deg = p.database_min_angle_deg;
+  out.optimizer.optimization_window = p.pose_graph_window;
   return out;
 }
 

@@ -99,6 +99,7 @@ void PoseGraphOptimizerParams::validate() const {
   };
   if (num_sequential_edges < 1) fail("num_sequential_edges < 1");
   if (max_num_iterations < 1) fail("max_num_iterations < 1");
+  if (optimization_window < 0) fail("optimization_window < 0");
   if (!std::isfinite(loop_huber_scale)) fail("loop_huber_scale not finite");
   if (!(sequential_yaw_weight > 0.0) || !std::isfinite(sequential_yaw_weight)) {
     fail("sequential_yaw_weight must be > 0");
@@ -109,7 +110,8 @@ void PoseGraphOptimizerParams::validate() const {
 }
 
 void PoseGraphSolution::print(std::ostream& os) const {
-  os << "pose graph: " << num_nodes << " nodes (" << num_fixed << " fixed), "
+  os << "pose graph: " << num_nodes << " nodes (" << num_fixed << " fixed, " << num_anchors
+     << " of them anchors), "
      << num_sequential_edges << " sequential and " << num_loop_edges << " loop edges, "
      << iterations << " iterations, cost " << initial_cost << " -> " << final_cost << ", "
      << solve_time_s * 1e3 << " ms" << (usable ? "" : " (not usable)") << "\n";
@@ -296,20 +298,87 @@ PoseGraphProblem PoseGraph::snapshot() {
   }
   if (earliest.empty()) return problem;
 
+  // Where each component's free region starts: its oldest loop keyframe (the original), or, with
+  // optimization_window W > 0, its W-th newest keyframe when that is later ("windowed").
+  std::map<int, int> start = earliest;
+  std::map<int, bool> windowed;
+  if (params_.optimization_window > 0) {
+    std::map<int, int> count;
+    for (auto it = keyframes_.rbegin(); it != keyframes_.rend(); ++it) {
+      const int c = sequences_.at(it->second.sequence).component;
+      const auto e = earliest.find(c);
+      if (e == earliest.end() || it->first <= e->second) continue;
+      if (++count[c] == params_.optimization_window) {
+        start[c] = it->first;
+        windowed[c] = true;
+      }
+    }
+  }
+  auto componentOf = [&](const PoseGraphKeyframe& kf) {
+    return sequences_.at(kf.sequence).component;
+  };
+  auto inRegion = [&](const PoseGraphKeyframe& kf) {
+    const auto it = start.find(componentOf(kf));
+    return it != start.end() && kf.index >= it->second;
+  };
+
+  // Anchors of a windowed component (held nodes, outside the region): per sequence, the
+  // num_sequential_edges keyframes before the region (its sequential edges into it), and the old
+  // keyframes of the region's loops.
+  std::map<int, bool> anchor_sequential;  // keyframe index -> anchor (true: also sequential)
+  {
+    std::map<int, int> before;  // sequence -> anchors taken before the region
+    std::map<int, bool> in_region_seq;
+    for (const auto& [index, kf] : keyframes_) {
+      if (windowed.count(componentOf(kf)) && inRegion(kf)) in_region_seq[kf.sequence] = true;
+    }
+    for (auto it = keyframes_.rbegin(); it != keyframes_.rend(); ++it) {
+      const PoseGraphKeyframe& kf = it->second;
+      if (!windowed.count(componentOf(kf)) || inRegion(kf) || !in_region_seq.count(kf.sequence)) {
+        continue;
+      }
+      int& n = before[kf.sequence];
+      if (n < params_.num_sequential_edges) {
+        ++n;
+        anchor_sequential[kf.index] = true;
+      }
+    }
+    for (const auto& [index, kf] : keyframes_) {
+      if (!kf.loop || !windowed.count(componentOf(kf)) || !inRegion(kf)) continue;
+      const PoseGraphKeyframe& old = keyframes_.at(kf.loop->old_index);
+      if (!inRegion(old)) anchor_sequential.emplace(old.index, false);
+    }
+  }
+
   std::map<int, int> node_of;                 // keyframe index -> node
-  std::map<int, std::vector<int>> seq_nodes;  // sequence -> its nodes, in order
+  std::map<int, std::vector<int>> seq_nodes;  // sequence -> its nodes with sequential edges
+  std::map<int, bool> component_fixed;        // component -> holds a fixed node
   for (const auto& [index, kf] : keyframes_) {
-    const int c = sequences_.at(kf.sequence).component;
-    const auto it = earliest.find(c);
-    if (it == earliest.end() || index < it->second) continue;
+    const int c = componentOf(kf);
+    const auto a = anchor_sequential.find(index);
+    const bool anchor = a != anchor_sequential.end();
+    if (!anchor && !inRegion(kf)) continue;
     PoseGraphProblem::Node node;
     node.index = index;
     node.sequence = kf.sequence;
     node.initial = stateOf(kf.T_w_b);
-    node.fixed = kf.sequence == 0 || index == it->second;
+    node.anchor = anchor;
+    node.fixed = anchor || kf.sequence == 0 || (!windowed.count(c) && index == earliest.at(c));
+    if (node.fixed) component_fixed[c] = true;
     node_of[index] = static_cast<int>(problem.nodes.size());
-    seq_nodes[kf.sequence].push_back(static_cast<int>(problem.nodes.size()));
+    if (!anchor || a->second) {
+      seq_nodes[kf.sequence].push_back(static_cast<int>(problem.nodes.size()));
+    }
     problem.nodes.push_back(node);
+  }
+  // A windowed region with nothing held (a sequence that started inside it and loops only
+  // within it): its oldest node is held, as the original holds the oldest loop keyframe.
+  for (PoseGraphProblem::Node& node : problem.nodes) {
+    const int c = sequences_.at(node.sequence).component;
+    if (!component_fixed[c]) {
+      node.fixed = true;
+      component_fixed[c] = true;
+    }
   }
   // Sequential edges: each node to the previous num_sequential_edges nodes of its sequence, from
   // the VIO poses.
@@ -354,6 +423,8 @@ PoseGraphSolution PoseGraph::solve(const PoseGraphProblem& problem) {
   for (size_t n = 0; n < problem.nodes.size(); ++n) {
     sol.indices.push_back(problem.nodes[n].index);
     sol.fixed.push_back(problem.nodes[n].fixed);
+    sol.anchor.push_back(problem.nodes[n].anchor);
+    if (problem.nodes[n].anchor) ++sol.num_anchors;
     for (int k = 0; k < 4; ++k) x[n][k] = problem.nodes[n].initial[k];
     if (problem.nodes[n].fixed) ++sol.num_fixed;
   }
@@ -436,6 +507,9 @@ void PoseGraph::apply(const PoseGraphSolution& solution) {
       pending_ = true;  // its frame moved since the snapshot: optimize again
       continue;
     }
+    // An anchor is an older keyframe held outside a windowed region: its sequence's drift is
+    // read off the region (or, with the sequence wholly outside it, left as it is).
+    if (n < solution.anchor.size() && solution.anchor[n]) continue;
     newest_node[kf.sequence] = kf.index;
     if (solution.fixed[n]) continue;
     const Eigen::Vector4d& v = solution.poses[n];

@@ -25,6 +25,7 @@ PoseGraphParams PoseGraphParams::fromConfig(const ConfigReader& reader) {
   if (reader.has("database_min_angle")) {
     p.database_min_angle_deg = reader.getDouble("database_min_angle");
   }
+  if (reader.has("pose_graph_window")) p.pose_graph_window = reader.getInt("pose_graph_window");
   validateFromFile(reader, [&] { p.validate(); });
   return p;
 }
@@ -42,6 +43,7 @@ void PoseGraphParams::validate() const {
   requireNonNegative("skip_dis", skip_dis_m);
   requireNonNegative("database_min_dis", database_min_dis_m);
   requireInRange("database_min_angle", database_min_angle_deg, 0.0, 180.0);
+  requireInRange("pose_graph_window", pose_graph_window, 0, 100000000);
 }
 
 void PoseGraphParams::print(std::ostream& os) const {
@@ -57,7 +59,9 @@ void PoseGraphParams::print(std::ostream& os) const {
      << "  skip_cnt                 " << skip_cnt << "\n"
      << "  skip_dis                 " << skip_dis_m << " m\n"
      << "  database_min_dis         " << database_min_dis_m << " m\n"
-     << "  database_min_angle       " << database_min_angle_deg << " deg\n";
+     << "  database_min_angle       " << database_min_angle_deg << " deg\n"
+     << "  pose_graph_window        " << pose_graph_window << " keyframes"
+     << (pose_graph_window == 0 ? " (unbounded)" : "") << "\n";
 }
 
 std::string PoseGraphParams::resultLoopPath() const {

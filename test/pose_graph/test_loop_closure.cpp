@@ -541,6 +541,19 @@ TEST(LoopClosure, DatabaseKeysFromTheConfig) {
       PoseGraphParams::fromYaml(write("database_min_dis: 0.5\ndatabase_min_angle: 20\n")));
   EXPECT_DOUBLE_EQ(lp.database_min_dis_m, 0.5);
   EXPECT_DOUBLE_EQ(lp.database_min_angle_deg, 20.0);
+  EXPECT_EQ(d.pose_graph_window, LoopClosureParams{}.optimizer.optimization_window);
+  EXPECT_EQ(LoopClosureParams::fromPoseGraphParams(d).optimizer.optimization_window,
+            d.pose_graph_window);
+  EXPECT_EQ(LoopClosureParams::fromPoseGraphParams(
+                PoseGraphParams::fromYaml(write("pose_graph_window: 0\n")))
+                .optimizer.optimization_window,
+            0);
+  try {
+    PoseGraphParams::fromYaml(write("pose_graph_window: -1\n"));
+    ADD_FAILURE() << "a negative window was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("pose_graph_window"), std::string::npos) << e.what();
+  }
   try {
     PoseGraphParams::fromYaml(write("database_min_angle: -5\n"));
     ADD_FAILURE() << "a negative angle was accepted";

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
 #include <sstream>
 
@@ -156,6 +157,7 @@ TEST(PoseGraphSolver, SparseNormalCholeskyIsAvailable) {
       << poseGraphLinearSolverName();
   EXPECT_THROW(PoseGraph(PoseGraphOptimizerParams{0, 5, 0.1, 1.0, 0.1}), std::invalid_argument);
   EXPECT_THROW(PoseGraph(PoseGraphOptimizerParams{4, 5, 0.1, 1.0, 0.0}), std::invalid_argument);
+  EXPECT_THROW(PoseGraph(PoseGraphOptimizerParams{4, 5, 0.1, 1.0, 0.1, -1}), std::invalid_argument);
 }
 
 struct Scenario {
@@ -391,6 +393,151 @@ TEST(PoseGraphOptimize, SnapshotSolveApplyKeepsKeyframesAddedMeanwhile) {
   EXPECT_THROW(g.addLoop(kN + 4, 9999, Eigen::Isometry3d::Identity()), std::invalid_argument);
   EXPECT_THROW(g.addLoop(5, 7, Eigen::Isometry3d::Identity()), std::invalid_argument);
   EXPECT_THROW(g.addKeyframe(kN + 10, 0, s.vio[0], 0), std::invalid_argument);
+}
+
+// optimization_window W: only the W newest keyframes are free; the keyframes the region's edges
+// reach from outside it enter held (anchors), the rest are not in the problem and keep their poses.
+TEST(PoseGraphWindow, TheProblemHoldsTheWindowAndItsAnchorsOnly) {
+  const Scenario s = makeScenario(realisticDrift(kN, 3));
+  PoseGraphOptimizerParams params;
+  params.optimization_window = 30;
+  PoseGraph g(params);
+  addKeyframes(&g, s, 0, kN - 1);
+  addRevisitLoops(&g, s);  // 100..119 -> 0..19
+  const PoseGraphProblem p = g.snapshot();
+  // Free: 90..119. Anchors: 86..89 (sequential edges into the region) and 0..19 (loop ends).
+  std::vector<int> free_nodes, anchors;
+  for (const auto& n : p.nodes) {
+    EXPECT_EQ(n.fixed, n.anchor) << n.index;
+    (n.anchor ? anchors : free_nodes).push_back(n.index);
+  }
+  ASSERT_EQ(free_nodes.size(), 30u);
+  EXPECT_EQ(free_nodes.front(), 90);
+  EXPECT_EQ(free_nodes.back(), kN - 1);
+  ASSERT_EQ(anchors.size(), 24u);
+  for (int k = 0; k < 20; ++k) EXPECT_EQ(anchors[k], k);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(anchors[20 + k], 86 + k);
+  int loops = 0, sequential = 0;
+  for (const auto& e : p.edges) {
+    (e.loop ? loops : sequential)++;
+    EXPECT_FALSE(p.nodes[e.i].fixed && p.nodes[e.j].fixed);
+    if (!e.loop) {  // sequential edges join neighbours 1..4 apart, never a loop anchor
+      EXPECT_GE(p.nodes[e.i].index, 86);
+      EXPECT_LE(p.nodes[e.j].index - p.nodes[e.i].index, 4);
+    }
+  }
+  EXPECT_EQ(loops, 20);
+  EXPECT_EQ(sequential, 4 * 30);
+
+  const PoseGraphSolution sol = PoseGraph::solve(p);
+  ASSERT_TRUE(sol.usable);
+  EXPECT_EQ(sol.num_anchors, 24);
+  EXPECT_EQ(sol.num_fixed, 24);
+  g.apply(sol);
+  for (int k = 0; k < 90; ++k) EXPECT_TRUE(g.keyframe(k).T_w_b.isApprox(s.vio[k], 0.0)) << k;
+  const double end_before = (s.vio[kN - 1].translation() - s.truth[kN - 1].translation()).norm();
+  const double end_after = maxPositionError(g, s.truth, kN - 1, kN - 1);
+  std::printf("window 30: newest keyframe error %.4f -> %.4f m\n", end_before, end_after);
+  EXPECT_LT(end_after, 0.3 * end_before);
+  // The drift is read off the region's newest node and carries to keyframes added later.
+  g.addKeyframe(kN, 0, s.vio[kN - 1]);
+  EXPECT_TRUE(g.keyframe(kN).T_w_b.isApprox(g.keyframe(kN - 1).T_w_b, 1e-12));
+}
+
+TEST(PoseGraphWindow, AWindowCoveringTheGraphIsTheOriginalsProblem) {
+  const Scenario s = makeScenario(realisticDrift(kN, 5));
+  PoseGraphOptimizerParams wide;
+  wide.optimization_window = kN - 10;  // keyframes after the oldest loop keyframe (10): 109
+  PoseGraphOptimizerParams original;
+  original.optimization_window = 0;
+  PoseGraph a(original), b(wide);
+  for (PoseGraph* g : {&a, &b}) {
+    addKeyframes(g, s, 0, kN - 1);
+    for (int q = 110; q < kN; ++q) g->addLoop(q, q - 100, relative(s, q - 100, q));
+  }
+  const PoseGraphSolution sa = a.optimize(), sb = b.optimize();
+  EXPECT_EQ(sb.num_anchors, 0);
+  ASSERT_EQ(sa.poses.size(), sb.poses.size());
+  for (size_t n = 0; n < sa.poses.size(); ++n) EXPECT_EQ(sa.poses[n], sb.poses[n]) << n;
+  // One keyframe narrower: windowed, the oldest loop keyframe becomes a loop anchor.
+  PoseGraphOptimizerParams narrow;
+  narrow.optimization_window = kN - 11;
+  PoseGraph c(narrow);
+  addKeyframes(&c, s, 0, kN - 1);
+  for (int q = 110; q < kN; ++q) c.addLoop(q, q - 100, relative(s, q - 100, q));
+  const PoseGraphProblem pc = c.snapshot();
+  EXPECT_EQ(pc.nodes.front().index, 7);  // 7..10: the sequential anchors before 11
+  EXPECT_TRUE(pc.nodes.front().anchor);
+}
+
+// A sequence wholly outside the window (an earlier session the live one loops to) is only
+// anchors: its keyframes and its drift stay as they are.
+TEST(PoseGraphWindow, ASequenceOutsideTheWindowKeepsItsPosesAndDrift) {
+  const Scenario s1 = makeScenario(realisticDrift(kTurn, 11));
+  PoseGraphOptimizerParams params;
+  params.optimization_window = 40;
+  PoseGraph g(params);
+  for (int k = 0; k < kTurn; ++k) g.addKeyframe(k, k, s1.vio[k], 1);
+  for (int q = 60; q < kTurn; q += 5) g.addLoop(q, q - 50, relative(s1, q - 50, q));
+  for (int pass = 0; pass < 2; ++pass) ASSERT_TRUE(g.optimize().usable);
+  // Sequence 2 (tracking was lost and restarted) flies the circle again, in its own frame.
+  const YawTranslation frame2{30.0, Eigen::Vector3d(2.0, -1.0, 0.0)};
+  const auto drift2 = realisticDrift(kTurn, 12);
+  const int off = 1000;
+  for (int k = 0; k < kTurn; ++k) {
+    g.addKeyframe(off + k, off + k, frame2 * drift2[k] * s1.truth[k], 2);
+  }
+  const std::map<int, PoseGraphKeyframe> before = g.keyframes();
+  const YawTranslation drift1 = g.drift(1);
+  // Loops from sequence 2's last 30 keyframes to sequence 1 (the first one merges the two).
+  for (int k = 70; k < kTurn; k += 3) {
+    g.addLoop(off + k, k - 50, s1.truth[k - 50].inverse() * s1.truth[k]);
+  }
+  const PoseGraphSolution sol = g.optimize();
+  ASSERT_TRUE(sol.usable);
+  EXPECT_GT(sol.num_anchors, 0);
+  for (int k = 0; k < kTurn; ++k) {
+    EXPECT_TRUE(g.keyframe(k).T_w_b.isApprox(before.at(k).T_w_b, 0.0)) << k;
+  }
+  EXPECT_EQ(g.drift(1).yaw_deg, drift1.yaw_deg);
+  EXPECT_EQ(g.drift(1).t, drift1.t);
+  // Sequence 2's keyframes outside the window were moved by the merge only.
+  EXPECT_TRUE(g.keyframe(off).T_w_b.isApprox(g.alignment(2) * before.at(off).T_w_b_vio, 1e-9));
+}
+
+// Many turns with loops to the first one: the problem stops growing at the window, and the
+// newest keyframes are still pulled onto the first turn.
+TEST(PoseGraphWindow, ALongFlightStaysBoundedAndCorrected) {
+  const int turns = 6, n = turns * kTurn;
+  const Scenario s = makeScenario(realisticDrift(n, 21));
+  auto fly = [&](int window, int* largest) {
+    PoseGraphOptimizerParams params;
+    params.optimization_window = window;
+    PoseGraph g(params);
+    *largest = 0;
+    for (int k = 0; k < n; ++k) {
+      g.addKeyframe(k, k, s.vio[k]);
+      if (k >= kTurn && k % 5 == 0) {
+        g.addLoop(k, k % kTurn, relative(s, k % kTurn, k));
+        const PoseGraphSolution sol = g.optimize();
+        EXPECT_TRUE(sol.usable) << k;
+        *largest = std::max(*largest, sol.num_nodes - sol.num_anchors);
+      }
+    }
+    return maxPositionError(g, s.truth, n - kTurn, n - 1);
+  };
+  int largest_windowed = 0, largest_full = 0;
+  const double windowed = fly(150, &largest_windowed), full = fly(0, &largest_full);
+  const double vio_end = (s.vio[n - 1].translation() - s.truth[n - 1].translation()).norm();
+  std::printf(
+      "6 turns: last turn max error %.4f m with window 150 (largest problem %d free nodes), "
+      "%.4f m unbounded (%d); VIO at the end %.4f m\n",
+      windowed, largest_windowed, full, largest_full, vio_end);
+  EXPECT_EQ(largest_windowed, 150);
+  EXPECT_GT(largest_full, 450);
+  EXPECT_GT(vio_end, 0.5);
+  EXPECT_LT(windowed, 0.2 * vio_end);
+  EXPECT_LT(windowed, 2.0 * full);
 }
 
 /// Two live sequences of the same circle, the second one's VIO in its own frame (started

@@ -31,6 +31,13 @@
 /// keyframe on (earlier ones are not touched), with that oldest loop keyframe and every sequence-0
 /// keyframe fixed. After it, the drift of each optimized sequence is read off its newest optimized
 /// keyframe, corrected = drift * vio, and applied to its keyframes added later (and by correct()).
+/// Bounded (optimization_window W > 0, not in the original): when a component holds more than W
+/// keyframes after its oldest loop keyframe, only its W newest are free (the region); its older
+/// keyframes keep the poses earlier optimizations gave them, and those the region's edges reach
+/// (per sequence the num_sequential_edges keyframes before the region, and the old keyframes of
+/// the region's loops) enter the problem held, as anchors. The problem, its time and its memory
+/// then stay bounded however long the flight; a loop to a place seen long ago still pulls the
+/// recent trajectory onto the (held) map there.
 ///
 /// Single-threaded and deterministic. For a node that optimizes in a thread: snapshot() under the
 /// caller's lock, solve() without it, apply() under it again (keyframes and loops added in between
@@ -121,13 +128,18 @@ struct PoseGraphKeyframe {
   std::optional<LoopEdge> loop;
 };
 
-/// @brief Parameters of the optimization (defaults: the original's).
+/// @brief Parameters of the optimization (defaults: the original's, but for optimization_window).
 struct PoseGraphOptimizerParams {
   int num_sequential_edges = 4;        ///< edges from a keyframe to this many previous ones
   int max_num_iterations = 5;          ///< Ceres iterations per optimize()
   double loop_huber_scale = 0.1;       ///< Huber scale on loop edges; <= 0: no robust loss
   double sequential_yaw_weight = 1.0;  ///< residual per degree of yaw, sequential edges
   double loop_yaw_weight = 0.1;  ///< residual per degree of yaw, loop edges (the original's /10)
+  /// At most this many of a component's newest keyframes are optimized; the older ones are held
+  /// where the last optimizations put them (see the file comment). 0: every keyframe from the
+  /// oldest loop keyframe on, as the original, whose problem grows with the time flown.
+  int optimization_window = kDefaultOptimizationWindow;
+  static constexpr int kDefaultOptimizationWindow = 1000;
   /// @brief Throws std::invalid_argument on a count below 1 or a non-positive weight.
   void validate() const;
 };
@@ -139,6 +151,8 @@ struct PoseGraphProblem {
     int sequence = 0;
     Eigen::Vector4d initial = Eigen::Vector4d::Zero();  ///< x, y, z, yaw [deg] (corrected pose)
     bool fixed = false;
+    /// Held, outside a windowed region: an end of the region's sequential or loop edges.
+    bool anchor = false;
   };
   struct Edge {
     int i = -1, j = -1;  ///< into nodes: the earlier (i) and later (j) keyframe
@@ -158,8 +172,9 @@ struct PoseGraphSolution {
   std::vector<int> indices;            ///< node keyframe indices (as the problem)
   std::vector<Eigen::Vector4d> poses;  ///< x, y, z, yaw [deg] per node
   std::vector<bool> fixed;             ///< per node: held (apply() leaves it as it is)
+  std::vector<bool> anchor;            ///< per node: an anchor (see PoseGraphProblem::Node)
   std::map<int, int> sequence_epoch;   ///< copied from the problem
-  int num_nodes = 0, num_fixed = 0, num_sequential_edges = 0, num_loop_edges = 0;
+  int num_nodes = 0, num_fixed = 0, num_anchors = 0, num_sequential_edges = 0, num_loop_edges = 0;
   int iterations = 0;
   double initial_cost = 0.0, final_cost = 0.0;
   double solve_time_s = 0.0;

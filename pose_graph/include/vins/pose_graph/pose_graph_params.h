@@ -5,6 +5,8 @@
 #include <iosfwd>
 #include <string>
 
+#include "vins/pose_graph/pose_graph.h"
+
 namespace vins {
 class ConfigReader;
 }
@@ -30,6 +32,11 @@ struct PoseGraphParams {
   /// of one held in the loop-detection database is not added to it (LoopClosureParams); 0: all are
   double database_min_dis_m = 0.3;
   double database_min_angle_deg = 15.0;  ///< `database_min_angle` (optional) [deg]
+  /// `pose_graph_window` (optional, not in the original): at most this many of the newest
+  /// keyframes are free in a 4-DOF optimization, the older ones held where earlier optimizations
+  /// put them (PoseGraphOptimizerParams::optimization_window); 0: all since the oldest loop
+  /// keyframe, the original's problem, which grows with the time flown.
+  int pose_graph_window = PoseGraphOptimizerParams::kDefaultOptimizationWindow;
 
   /// @brief Reads every key from @p reader, then validate(); throws ConfigError naming the key.
   static PoseGraphParams fromConfig(const ConfigReader& reader);
