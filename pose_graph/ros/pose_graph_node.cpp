@@ -440,9 +440,12 @@ class PoseGraphNode {
 
   // ---- files ----
 
+  // After every keyframe: appends its row, or rewrites the file when an optimization or a merge
+  // moved stored poses (LoopClosure::updateResultCsv), so a long flight does not rewrite all of
+  // it per keyframe.
   void writeResultLocked() {
     try {
-      lc_->writeResultCsv(params_.resultLoopPath());
+      lc_->updateResultCsv(params_.resultLoopPath());
     } catch (const std::exception& e) {
       ROS_ERROR_THROTTLE(10.0, "pose_graph: %s", e.what());
     }

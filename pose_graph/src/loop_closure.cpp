@@ -1,6 +1,7 @@
 #include "vins/pose_graph/loop_closure.h"
 
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -215,26 +216,57 @@ std::vector<CorrectedPose> LoopClosure::correctedPoses() const {
   return out;
 }
 
+namespace {
+
+/// One vins_result_loop.csv row: t_ns,px,py,pz,qw,qx,qy,qz, (the no-loop file's column order).
+void writeResultRow(std::ostream& out, const PoseGraphKeyframe& kf) {
+  char line[320];
+  const Eigen::Vector3d p = kf.T_w_b.translation();
+  const Eigen::Quaterniond q = Eigen::Quaterniond(kf.T_w_b.linear()).normalized();
+  std::snprintf(line, sizeof(line), "%lld,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,\n",
+                static_cast<long long>(kf.t_ns), p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z());
+  out << line;
+}
+
+}  // namespace
+
 void LoopClosure::writeResultCsv(const std::string& path) const {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::trunc);
     if (!out) throw std::runtime_error(tmp + ": cannot be written");
-    char line[320];
-    for (const auto& [index, kf] : graph_.keyframes()) {
-      const Eigen::Vector3d p = kf.T_w_b.translation();
-      const Eigen::Quaterniond q = Eigen::Quaterniond(kf.T_w_b.linear()).normalized();
-      std::snprintf(line, sizeof(line), "%lld,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,\n",
-                    static_cast<long long>(kf.t_ns), p.x(), p.y(), p.z(), q.w(), q.x(), q.y(),
-                    q.z());
-      out << line;
-    }
+    for (const auto& [index, kf] : graph_.keyframes()) writeResultRow(out, kf);
     out.flush();
     if (!out) throw std::runtime_error(tmp + ": write error");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) throw std::runtime_error(path + ": cannot be replaced (" + ec.message() + ")");
+}
+
+bool LoopClosure::updateResultCsv(const std::string& path) {
+  const auto& keyframes = graph_.keyframes();
+  const int newest = keyframes.empty() ? INT_MIN : keyframes.rbegin()->first;
+  if (result_file_ && result_file_->path == path &&
+      result_file_->revision == graph_.posesRevision()) {
+    if (newest == result_file_->last_index) return false;
+    std::ofstream out(path, std::ios::app);
+    if (!out) throw std::runtime_error(path + ": cannot be appended to");
+    for (auto it = keyframes.upper_bound(result_file_->last_index); it != keyframes.end(); ++it) {
+      writeResultRow(out, it->second);
+    }
+    out.flush();
+    if (!out) {
+      result_file_.reset();  // the file's end is unknown: rewrite it next time
+      throw std::runtime_error(path + ": write error");
+    }
+    result_file_->last_index = newest;
+    return false;
+  }
+  result_file_.reset();
+  writeResultCsv(path);
+  result_file_ = ResultFileState{path, graph_.posesRevision(), newest};
+  return true;
 }
 
 std::vector<MapKeyframe> LoopClosure::mapKeyframes() const {

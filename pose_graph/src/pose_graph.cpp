@@ -206,6 +206,7 @@ const PoseGraphKeyframe& PoseGraph::addLoadedKeyframe(const PoseGraphKeyframe& k
 }
 
 void PoseGraph::moveComponent(int component, const YawTranslation& X) {
+  ++poses_revision_;
   const YawTranslation X_inv = X.inverse();
   for (auto& [s, seq] : sequences_) {
     if (seq.component != component) continue;
@@ -496,6 +497,7 @@ PoseGraphSolution PoseGraph::solve(const PoseGraphProblem& problem) {
 
 void PoseGraph::apply(const PoseGraphSolution& solution) {
   if (!solution.usable || solution.indices.empty()) return;
+  ++poses_revision_;
   std::map<int, int> newest_node;  // sequence -> keyframe index of its newest applied node
   for (size_t n = 0; n < solution.indices.size(); ++n) {
     const auto it = keyframes_.find(solution.indices[n]);

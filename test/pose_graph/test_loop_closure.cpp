@@ -143,6 +143,52 @@ std::pair<double, double> positionErrors(const LoopClosure& lc, const std::vecto
   return {before, after};
 }
 
+std::string fileBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The node's vins_result_loop.csv after every keyframe and optimization: appended while no stored
+// pose changes, rewritten after an optimization or merge, and always the bytes writeResultCsv()
+// would write.
+TEST(LoopClosure, ResultCsvUpdatesAppendUntilPosesChange) {
+  const fs::path dir = vins_test::uniqueTempPath("vins_result_update");
+  fs::create_directories(dir);
+  const std::string live = (dir / "vins_result_loop.csv").string();
+  const std::string full = (dir / "full.csv").string();
+  LoopClosure lc = makePipeline();
+  int appends = 0, rewrites = 0, optimizations = 0;
+  auto check = [&](const char* when, int i) {
+    (lc.updateResultCsv(live) ? rewrites : appends)++;
+    lc.writeResultCsv(full);
+    ASSERT_EQ(fileBytes(live), fileBytes(full)) << when << " keyframe " << i;
+  };
+  check("start", -1);  // an empty graph: an empty file
+  for (int i = 0; i < 82; ++i) {
+    const uint64_t revision = lc.graph().posesRevision();
+    const LoopClosure::AddResult r = lc.addKeyframe(renderKeyframe(i, driftAt(i)));
+    const bool moved = lc.graph().posesRevision() != revision;  // the first loop may merge
+    const int before = rewrites;
+    check("added", i);
+    EXPECT_EQ(rewrites - before, moved ? 1 : 0) << i;
+    if (r.loop) {
+      ASSERT_TRUE(lc.optimize().usable);
+      ++optimizations;
+      const int before_opt = rewrites;
+      check("optimized", i);
+      EXPECT_EQ(rewrites - before_opt, 1) << i;
+    }
+  }
+  std::printf("%d appends, %d rewrites (%d optimizations)\n", appends, rewrites, optimizations);
+  EXPECT_GE(optimizations, 4);
+  EXPECT_GE(appends, 60);
+  // Another path starts with a rewrite; an unwritable one throws.
+  EXPECT_TRUE(lc.updateResultCsv(full));
+  EXPECT_FALSE(lc.updateResultCsv(full));  // nothing new
+  EXPECT_THROW(lc.updateResultCsv((dir / "missing" / "x.csv").string()), std::runtime_error);
+  fs::remove_all(dir);
+}
+
 TEST(LoopClosure, RenderedCircleLoopsReduceDrift) {
   const Session s = runFirstSession();
   const LoopClosure& lc = *s.lc;

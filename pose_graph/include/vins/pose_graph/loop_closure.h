@@ -151,6 +151,13 @@ class LoopClosure {
   /// keyframe (the column order of vins_result_no_loop.csv, trailing comma, integer stamp).
   /// Throws std::runtime_error when it cannot be written.
   void writeResultCsv(const std::string& path) const;
+  /// @brief Brings @p path up to date for a caller that writes it after every keyframe (the
+  /// node): when no stored pose changed since the last call for this path
+  /// (PoseGraph::posesRevision()), appends the rows of the keyframes added since; otherwise (or
+  /// on the first call, or another path) rewrites it with writeResultCsv(). The file is the same
+  /// either way; a flight of N keyframes costs O(N) rows between optimizations instead of O(N^2).
+  /// Returns true when it rewrote the file. Throws std::runtime_error when it cannot write.
+  bool updateResultCsv(const std::string& path);
 
   /// @brief Saves the graph and the keyframes' features (saveMap()).
   void save(const std::string& folder) const;
@@ -197,6 +204,14 @@ class LoopClosure {
   std::vector<int> held_;  ///< indices of the held keyframes, increasing
   std::optional<RelocalizationMatch> last_loop_;
   Stats stats_;
+  /// What updateResultCsv() last wrote: its path, the graph's poses revision then and the
+  /// newest keyframe index in the file (nullopt: nothing written yet).
+  struct ResultFileState {
+    std::string path;
+    uint64_t revision = 0;
+    int last_index = 0;
+  };
+  std::optional<ResultFileState> result_file_;
 
   /// True when keyframe @p index (in the graph, not held) is within the database thresholds of a
   /// held keyframe; @p loop: the loop it closed, if any.

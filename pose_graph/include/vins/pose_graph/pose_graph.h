@@ -251,6 +251,9 @@ class PoseGraph {
   bool has(int index) const { return keyframes_.count(index) != 0; }
   size_t size() const { return keyframes_.size(); }
   int numLoops() const { return num_loops_; }
+  /// @brief Changes whenever a stored keyframe's pose may have changed (a merge moved a component,
+  /// apply() wrote a solution); adding keyframes or loops alone leaves it.
+  uint64_t posesRevision() const { return poses_revision_; }
   const PoseGraphOptimizerParams& params() const { return params_; }
 
  private:
@@ -270,6 +273,7 @@ class PoseGraph {
   std::map<int, PoseGraphKeyframe> keyframes_;
   std::map<int, Sequence> sequences_;
   int num_loops_ = 0;
+  uint64_t poses_revision_ = 0;
   bool pending_ = false;  ///< a loop added (or a merge skipped nodes) since the last snapshot
 };
 
