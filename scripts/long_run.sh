@@ -59,20 +59,22 @@ rm -rf "$out/run"
 mkdir -p "$out/run"
 t0_ns=$(awk -F, '!/^#/ && NF >= 2 {print $1; exit}' "$seq/mav0/cam0/data.csv")
 samples="$out/rss.csv"
-echo "wall_s,data_s,rss_kb" >"$samples"
+echo "wall_s,data_s,rss_kb,hwm_kb" >"$samples"
 start=$(date +%s.%N)
 nice -n 10 "$run" --config "$config" --dataset "$seq" --out "$out/run" --no-progress \
   >"$out/run.log" 2>&1 &
 pid=$!
 trap 'kill "$pid" 2>/dev/null || true' EXIT
 while kill -0 "$pid" 2>/dev/null; do
-  rss=$(awk '/^VmRSS:/ {print $2}' "/proc/$pid/status" 2>/dev/null || true)
+  mem=$(awk '/^VmRSS:/ {r = $2} /^VmHWM:/ {h = $2} END {if (r != "") print r, h}' \
+    "/proc/$pid/status" 2>/dev/null || true)
+  rss=${mem%% *} hwm=${mem##* }
   if [[ -n "$rss" ]]; then
     t_ns=$(tail -c 2000 "$out/run/vins_result_no_loop.csv" 2>/dev/null |
       awk -F, 'NF >= 8 && $1 ~ /^[0-9]+$/ {t = $1} END {print t}' || true)
     data_s=$(awk -v t="${t_ns:-0}" -v t0="$t0_ns" 'BEGIN {printf "%.1f", (t > 0 ? (t - t0) * 1e-9 : 0)}')
     wall=$(awk -v a="$(date +%s.%N)" -v b="$start" 'BEGIN {printf "%.1f", a - b}')
-    echo "$wall,$data_s,$rss" >>"$samples"
+    echo "$wall,$data_s,$rss,${hwm:-$rss}" >>"$samples"
   fi
   sleep "$period_s"
 done
@@ -87,7 +89,7 @@ python3 - "$samples" "$out/run/summary.json" "$config" "$seq" "$out/report.json"
 import csv, json, math, os, sys
 
 samples_path, summary_path, config_path, seq, report_path, minutes, run_rc, wall_s = sys.argv[1:]
-rows = [(float(r["wall_s"]), float(r["data_s"]), int(r["rss_kb"]))
+rows = [(float(r["wall_s"]), float(r["data_s"]), int(r["rss_kb"]), int(r["hwm_kb"]))
         for r in csv.DictReader(open(samples_path))]
 summary = json.load(open(summary_path)) if os.path.exists(summary_path) else {}
 
@@ -149,6 +151,9 @@ report = {
     "rss_after_1min_kb": after_1min[2] if after_1min else None,
     "rss_end_kb": end[2] if end else None,
     "rss_peak_kb": max(r[2] for r in rows) if rows else None,
+    # VmHWM: the resident high-water mark, including the moments between samples (a solve).
+    "hwm_after_1min_kb": after_1min[3] if after_1min else None,
+    "hwm_end_kb": end[3] if end else None,
     "rss_growth": growth,
     "frames": frames, "failure_resets": summary.get("failure_resets"),
     "loop_keyframes": keyframes, "loops": summary.get("loops"),
@@ -173,6 +178,8 @@ print(f"\nlong run: {minutes} min of data ({data_min:.1f} min reached in the sam
 table = [
     ("RSS after 1 min of data", kb(report["rss_after_1min_kb"]), ""),
     ("RSS at the end", kb(report["rss_end_kb"]), ""),
+    ("peak RSS (VmHWM) 1 min / end",
+     f"{kb(report['hwm_after_1min_kb'])} / {kb(report['hwm_end_kb'])}", ""),
     ("RSS growth", f"{100 * growth:.1f} %", "< 10 %"),
     ("failure_resets", str(report["failure_resets"]), "0"),
     ("loop_keyframes / loops", f"{keyframes} / {report['loops']}", f"<= {bound}"),
@@ -181,7 +188,7 @@ table = [
      if summary.get("loop_detection_bytes") is not None else "-", ""),
 ]
 for name, value, limit in table:
-    print(f"  {name:<24} {value:>14}   {limit}")
+    print(f"  {name:<30} {value:>20}   {limit}")
 for name, ok in checks.items():
     print(f"  {'PASS' if ok else 'FAIL'}  {name}")
 print(f"report: {report_path}")

@@ -10,6 +10,9 @@
 #include <ostream>
 #include <stdexcept>
 #include <string>
+#ifdef __GLIBC__
+#include <malloc.h>  // malloc_trim
+#endif
 
 namespace vins::pose_graph {
 
@@ -415,7 +418,9 @@ PoseGraphProblem PoseGraph::snapshot() {
   return problem;
 }
 
-PoseGraphSolution PoseGraph::solve(const PoseGraphProblem& problem) {
+namespace {
+
+PoseGraphSolution solveWithCeres(const PoseGraphProblem& problem) {
   const auto t0 = std::chrono::steady_clock::now();
   PoseGraphSolution sol;
   sol.sequence_epoch = problem.sequence_epoch;
@@ -492,6 +497,20 @@ PoseGraphSolution PoseGraph::solve(const PoseGraphProblem& problem) {
     sol.poses.push_back(v);
   }
   sol.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return sol;
+}
+
+}  // namespace
+
+PoseGraphSolution PoseGraph::solve(const PoseGraphProblem& problem) {
+  PoseGraphSolution sol = solveWithCeres(problem);
+#ifdef __GLIBC__
+  // The Ceres problem, its Jacobian and the Cholesky factor (megabytes for a window of 1000
+  // keyframes) are freed by now, but glibc keeps freed heap memory mapped for reuse: hand its
+  // free pages back to the system (about a millisecond, once per optimization), so that the
+  // process's resident memory is what it holds between optimizations.
+  malloc_trim(0);
+#endif
   return sol;
 }
 
