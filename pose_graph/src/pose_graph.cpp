@@ -8,6 +8,7 @@
 #include <cmath>
 #include <memory>
 #include <ostream>
+#include <set>
 #include <stdexcept>
 #include <string>
 #ifdef __GLIBC__
@@ -305,21 +306,21 @@ PoseGraphProblem PoseGraph::snapshot() {
   // Where each component's free region starts: its oldest loop keyframe (the original), or, with
   // optimization_window W > 0, its W-th newest keyframe when that is later ("windowed").
   std::map<int, int> start = earliest;
-  std::map<int, bool> windowed;
   if (params_.optimization_window > 0) {
     std::map<int, int> count;
     for (auto it = keyframes_.rbegin(); it != keyframes_.rend(); ++it) {
       const int c = sequences_.at(it->second.sequence).component;
       const auto e = earliest.find(c);
       if (e == earliest.end() || it->first <= e->second) continue;
-      if (++count[c] == params_.optimization_window) {
-        start[c] = it->first;
-        windowed[c] = true;
-      }
+      if (++count[c] == params_.optimization_window) start[c] = it->first;
     }
   }
   auto componentOf = [&](const PoseGraphKeyframe& kf) {
     return sequences_.at(kf.sequence).component;
+  };
+  auto windowed = [&](int c) {
+    const auto it = start.find(c);
+    return it != start.end() && it->second != earliest.at(c);
   };
   auto inRegion = [&](const PoseGraphKeyframe& kf) {
     const auto it = start.find(componentOf(kf));
@@ -332,13 +333,13 @@ PoseGraphProblem PoseGraph::snapshot() {
   std::map<int, bool> anchor_sequential;  // keyframe index -> anchor (true: also sequential)
   {
     std::map<int, int> before;  // sequence -> anchors taken before the region
-    std::map<int, bool> in_region_seq;
+    std::set<int> in_region_seq;  // sequences with keyframes in a windowed region
     for (const auto& [index, kf] : keyframes_) {
-      if (windowed.count(componentOf(kf)) && inRegion(kf)) in_region_seq[kf.sequence] = true;
+      if (windowed(componentOf(kf)) && inRegion(kf)) in_region_seq.insert(kf.sequence);
     }
     for (auto it = keyframes_.rbegin(); it != keyframes_.rend(); ++it) {
       const PoseGraphKeyframe& kf = it->second;
-      if (!windowed.count(componentOf(kf)) || inRegion(kf) || !in_region_seq.count(kf.sequence)) {
+      if (!windowed(componentOf(kf)) || inRegion(kf) || !in_region_seq.count(kf.sequence)) {
         continue;
       }
       int& n = before[kf.sequence];
@@ -348,7 +349,7 @@ PoseGraphProblem PoseGraph::snapshot() {
       }
     }
     for (const auto& [index, kf] : keyframes_) {
-      if (!kf.loop || !windowed.count(componentOf(kf)) || !inRegion(kf)) continue;
+      if (!kf.loop || !windowed(componentOf(kf)) || !inRegion(kf)) continue;
       const PoseGraphKeyframe& old = keyframes_.at(kf.loop->old_index);
       if (!inRegion(old)) anchor_sequential.emplace(old.index, false);
     }
@@ -367,7 +368,7 @@ PoseGraphProblem PoseGraph::snapshot() {
     node.sequence = kf.sequence;
     node.initial = stateOf(kf.T_w_b);
     node.anchor = anchor;
-    node.fixed = anchor || kf.sequence == 0 || (!windowed.count(c) && index == earliest.at(c));
+    node.fixed = anchor || kf.sequence == 0 || (!windowed(c) && index == earliest.at(c));
     if (node.fixed) component_fixed[c] = true;
     node_of[index] = static_cast<int>(problem.nodes.size());
     if (!anchor || a->second) {
@@ -375,8 +376,10 @@ PoseGraphProblem PoseGraph::snapshot() {
     }
     problem.nodes.push_back(node);
   }
-  // A windowed region with nothing held (a sequence that started inside it and loops only
-  // within it): its oldest node is held, as the original holds the oldest loop keyframe.
+  // A component's problem must hold a node (the 4-DOF gauge). A windowed region normally reaches
+  // one through its anchors (the keyframes of its oldest loop keyframe's sequence before it, or
+  // the old end of the loop that merged a newer sequence in); should none be there, its oldest
+  // node is held, as the original holds the oldest loop keyframe.
   for (PoseGraphProblem::Node& node : problem.nodes) {
     const int c = sequences_.at(node.sequence).component;
     if (!component_fixed[c]) {
