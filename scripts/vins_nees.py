@@ -92,9 +92,14 @@ def nees_rows(gt, rows):
             n = float(e @ np.linalg.solve(P, e))
             n_pos = float(e[:3] @ np.linalg.solve(P[:3, :3], e[:3]))
             n_rot = float(e[3:] @ np.linalg.solve(P[3:, 3:], e[3:]))
+            # The rotation error is in the world frame: its x, y part is the tilt (what the
+            # accelerometer bias and gravity share), its z part the yaw.
+            n_tilt = float(e[3:5] @ np.linalg.solve(P[3:5, 3:5], e[3:5]))
         except np.linalg.LinAlgError:
             continue
-        out.append((t_new, n / 6.0, n_pos / 3.0, n_rot / 3.0, np.sqrt(np.trace(P[:3, :3]))))
+        n_yaw = float(e[5] * e[5] / P[5, 5])
+        out.append((t_new, n / 6.0, n_pos / 3.0, n_rot / 3.0, np.sqrt(np.trace(P[:3, :3])),
+                    n_tilt / 2.0, n_yaw))
     return np.array(out)
 
 
@@ -120,10 +125,13 @@ def main(argv=None):
         "nees_position_per_dof": float(np.mean(res[:, 2])),
         "nees_rotation_per_dof": float(np.mean(res[:, 3])),
         "mean_position_sigma_m": float(np.mean(res[:, 4])),
+        "nees_roll_pitch_per_dof": float(np.mean(res[:, 5])),
+        "nees_yaw": float(np.mean(res[:, 6])),
     }
     print(f"NEES per degree of freedom over {fig['frames']} frames: mean {fig['nees_per_dof']:.2f} "
           f"(median {fig['nees_per_dof_median']:.2f}; position {fig['nees_position_per_dof']:.2f}, "
-          f"rotation {fig['nees_rotation_per_dof']:.2f}); mean position sigma "
+          f"rotation {fig['nees_rotation_per_dof']:.2f}: roll-pitch "
+          f"{fig['nees_roll_pitch_per_dof']:.2f}, yaw {fig['nees_yaw']:.2f}); mean position sigma "
           f"{fig['mean_position_sigma_m']:.4f} m")
     if args.json:
         with open(args.json, "w") as f:

@@ -57,11 +57,16 @@ max_solver_time: 0.04   # max solver time per window [s]
 max_num_iterations: 8   # max solver iterations per window
 keyframe_parallax: 10.0 # keyframe selection threshold [px at a focal length of 460]
 
-#imu parameters (continuous-time noise densities)
-acc_n: 0.08             # accelerometer measurement noise [m/s^2/sqrt(Hz)]
-gyr_n: 0.004            # gyroscope measurement noise [rad/s/sqrt(Hz)]
-acc_w: 0.00004          # accelerometer bias random walk [m/s^3/sqrt(Hz)]
-gyr_w: 2.0e-6           # gyroscope bias random walk [rad/s^2/sqrt(Hz)]
+#imu parameters, in the original's discretization (README, "IMU noise values"): acc_n, gyr_n are
+#the standard deviations of each sample's white noise, acc_w, gyr_w those of each sample's bias
+#increment divided by its dt (so a datasheet random walk sigma becomes sigma / sqrt(dt)).
+acc_n: 0.08             # accelerometer measurement noise [m/s^2/sqrt(Hz)] (the original's value)
+gyr_n: 0.004            # gyroscope measurement noise [rad/s/sqrt(Hz)] (the original's value)
+# The bias walks are EuRoC's ADIS16448 (sensor.yaml: 3.0e-3, 1.9393e-5) over sqrt(0.005 s). The
+# original's 0.00004 and 2.0e-6 hold the biases 1000 and 100 times steadier than the sensor's, and
+# its tilt then follows the wandering accelerometer bias while the window claims it known.
+acc_w: 0.042            # accelerometer bias random walk [m/s^3/sqrt(Hz)] (the original: 0.00004)
+gyr_w: 2.7e-4           # gyroscope bias random walk [rad/s^2/sqrt(Hz)] (the original: 2.0e-6)
 g_norm: 9.81007         # gravity magnitude [m/s^2]
 
 #loop closure parameters

@@ -68,8 +68,9 @@ TEST(ShippedConfig, EurocParsesToTheExpectedValues) {
   EXPECT_DOUBLE_EQ(e.keyframe_parallax_px, 10.0);
   EXPECT_DOUBLE_EQ(e.acc_n, 0.08);
   EXPECT_DOUBLE_EQ(e.gyr_n, 0.004);
-  EXPECT_DOUBLE_EQ(e.acc_w, 4e-5);
-  EXPECT_DOUBLE_EQ(e.gyr_w, 2e-6);
+  // EuRoC's sensor.yaml bias walks over sqrt(0.005 s); the original ships 4e-5 and 2e-6.
+  EXPECT_DOUBLE_EQ(e.acc_w, 0.042);
+  EXPECT_DOUBLE_EQ(e.gyr_w, 2.7e-4);
   EXPECT_DOUBLE_EQ(e.g_norm, 9.81007);
   EXPECT_FALSE(e.estimate_td);
   EXPECT_DOUBLE_EQ(e.td_s, 0.0);
@@ -186,7 +187,7 @@ INSTANTIATE_TEST_SUITE_P(
                    {"key 'max_num_iterations'", "expected an integer", "8.5"}},
         BrokenCase{"negative_noise", "gyr_n: 0.004", "gyr_n: -0.004",
                    {"key 'gyr_n'", "> 0", "-0.004"}},
-        BrokenCase{"nan_noise", "acc_w: 0.00004", "acc_w: .nan", {"key 'acc_w'", "finite"}},
+        BrokenCase{"nan_noise", "acc_w: 0.042", "acc_w: .nan", {"key 'acc_w'", "finite"}},
         BrokenCase{"unknown_model", "model_type: PINHOLE", "model_type: PINHOL",
                    {"model_type", "PINHOL", "KANNALA_BRANDT"}},
         BrokenCase{"flag_out_of_range", "equalize: 1", "equalize: 2",

@@ -26,7 +26,8 @@ def write_gt(path, t_ns, p, R):
             f.write(",".join(str(v) for v in row) + "\n")
 
 
-def make_case(rng, n, cov_scale_true, cov_scale_reported, yaw_offset=0.7, shift=(3.0, -1.0, 0.5)):
+def make_case(rng, n, cov_scale_true, cov_scale_reported, yaw_offset=0.7, shift=(3.0, -1.0, 0.5),
+              diagonal=False):
     """GT on a curve; the estimate = GT in a world turned by yaw_offset and shifted, plus errors
     drawn from cov_scale_true * P at the newest frame; the file reports cov_scale_reported * P."""
     t = T0 + np.arange(n + 20) * 50_000_000
@@ -35,7 +36,7 @@ def make_case(rng, n, cov_scale_true, cov_scale_reported, yaw_offset=0.7, shift=
     R_gt = Rotation.from_euler("zyx", np.stack([0.5 * s, 0.1 * np.sin(s), 0.05 * s], axis=1)).as_matrix()
     Rz = Rotation.from_euler("z", yaw_offset).as_matrix()
     A = rng.normal(size=(6, 6))
-    P = 1e-4 * (A @ A.T + 6 * np.eye(6))
+    P = 1e-4 * (np.diag(np.diag(A @ A.T)) if diagonal else A @ A.T + 6 * np.eye(6))
     L = np.linalg.cholesky(cov_scale_true * P)
     rows = []
     for k in range(n):
@@ -75,6 +76,23 @@ class NeesTest(unittest.TestCase):
     def test_pessimistic_covariance_is_seen(self):
         self.assertAlmostEqual(self.run_case(1.0, 4.0), 0.25, delta=0.03)
 
+    def test_tilt_and_yaw_are_split(self):
+        # Only the tilt (world x, y) is over-confident: the split says so, the yaw stays at 1.
+        rng = np.random.default_rng(7)
+        t, p, R, rows = make_case(rng, 800, 1.0, 1.0, diagonal=True)
+        cov = rows[:, 16:52].reshape(-1, 6, 6)
+        cov[:, 3:5, :] /= 3.0
+        cov[:, :, 3:5] /= 3.0  # tilt variances reported 9 times too small
+        rows[:, 16:52] = cov.reshape(-1, 36)
+        with tempfile.TemporaryDirectory() as d:
+            gt_path = os.path.join(d, "gt.csv")
+            write_gt(gt_path, t, p, R)
+            gt = vins_nees.GroundTruth(*vins_nees.load_ground_truth(gt_path))
+            res = vins_nees.nees_rows(gt, rows)
+        self.assertAlmostEqual(float(np.mean(res[:, 5])), 9.0, delta=0.9)
+        self.assertAlmostEqual(float(np.mean(res[:, 6])), 1.0, delta=0.15)
+        self.assertAlmostEqual(float(np.mean(res[:, 2])), 1.0, delta=0.1)
+
     def test_command_line(self):
         rng = np.random.default_rng(9)
         t, p, R, rows = make_case(rng, 100, 1.0, 1.0)
@@ -89,6 +107,7 @@ class NeesTest(unittest.TestCase):
                                   "--json", os.path.join(d, "nees.json")],
                                  capture_output=True, text=True, check=True)
             self.assertIn("NEES per degree of freedom over 100 frames", out.stdout)
+            self.assertIn("roll-pitch", out.stdout)
             self.assertTrue(os.path.isfile(os.path.join(d, "nees.json")))
             bad = os.path.join(d, "bad.csv")
             with open(bad, "w") as f:

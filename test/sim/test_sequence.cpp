@@ -126,7 +126,12 @@ TEST_F(GeneratedSequence, VinsConfigDescribesTheSequence) {
   EXPECT_LT((T_BS.linear() - eurocCam0TBodyCamera().linear()).cwiseAbs().maxCoeff(), 1e-15);
   EXPECT_TRUE(est.estimate_td);  // the sequence has an offset
   EXPECT_DOUBLE_EQ(est.td_s, 0.0);
-  EXPECT_DOUBLE_EQ(est.acc_n, 0.08);  // stock parameters
+  EXPECT_DOUBLE_EQ(est.acc_n, 0.08);  // the original's white noise
+  EXPECT_DOUBLE_EQ(est.gyr_n, 0.004);
+  // The simulated sensor's bias walks in the original's discretization: sigma / sqrt(dt), 3 digits
+  // (the same as the shipped config/euroc/euroc_config.yaml).
+  EXPECT_DOUBLE_EQ(est.acc_w, 0.0424);
+  EXPECT_DOUBLE_EQ(est.gyr_w, 0.000274);
   EXPECT_EQ(est.output_path, (fs::absolute(*dir_) / "output/").lexically_normal().string());
 }
 

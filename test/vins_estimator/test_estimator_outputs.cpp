@@ -111,16 +111,25 @@ Eigen::Matrix3d yawOnly(const Eigen::Matrix3d& D) {
   return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 }
 
-TEST(EstimatorOutputs, PoseCovarianceIsConsistentWithTheError) {
-  // NEES of the newest pose against the truth aligned at the window's reference (the oldest
-  // frame's position and yaw, the covariance's gauge): e = [p_est - p_true, Log(R_est R_true^T)].
-  vins_test::SimRunOptions o;
-  o.preset = "short";
-  o.duration_s = 12.0;
+/// NEES per degree of freedom of the published pose covariance over one run.
+struct NeesSummary {
+  std::size_t frames = 0;
+  double all = 0.0;         ///< 6 dof
+  double position = 0.0;    ///< 3 dof
+  double rotation = 0.0;    ///< 3 dof
+  double roll_pitch = 0.0;  ///< the world-x/y part of the rotation (tilt), 2 dof
+  double yaw = 0.0;         ///< the world-z part, 1 dof
+  double mean_sigma_pos_m = 0.0;
+};
+
+/// Runs the estimator over @p o and scores the newest pose against the truth aligned at the
+/// window's reference (the oldest frame's position and yaw, the covariance's gauge):
+/// e = [p_est - p_true, Log(R_est R_true^T)], the rotation error in the world frame.
+NeesSummary runAndScoreCovariance(const EstimatorParams& params, vins_test::SimRunOptions o) {
   const vins::sim::SimTrajectory traj = vins::sim::makePreset(o.preset, o.seed);
   EstimatorOptions opts;
   opts.compute_pose_covariance = true;
-  std::vector<double> nees, nees_pos, nees_rot;
+  std::vector<double> nees, nees_pos, nees_rot, nees_tilt, nees_yaw;
   double sigma_pos_sum = 0.0;
   o.after_frame = [&](const Estimator& e, const vins::tracker::FeatureFrame&) {
     if (!e.tracking()) return;
@@ -141,27 +150,79 @@ TEST(EstimatorOutputs, PoseCovarianceIsConsistentWithTheError) {
     const Eigen::Matrix<double, 6, 6>& P = pc->cov;
     ASSERT_TRUE(P.allFinite());
     ASSERT_GT(P.diagonal().minCoeff(), 0.0);
+    const Eigen::Vector3d e_p = err.head<3>();
+    const Eigen::Vector3d e_r = err.tail<3>();
+    const Eigen::Vector2d e_tilt = e_r.head<2>();
     nees.push_back(err.dot(P.ldlt().solve(err)) / 6.0);
-    nees_pos.push_back(err.head<3>().dot(P.topLeftCorner<3, 3>().ldlt().solve(err.head<3>())) / 3.0);
-    nees_rot.push_back(err.tail<3>().dot(P.bottomRightCorner<3, 3>().ldlt().solve(err.tail<3>())) / 3.0);
+    nees_pos.push_back(e_p.dot(P.topLeftCorner<3, 3>().ldlt().solve(e_p)) / 3.0);
+    nees_rot.push_back(e_r.dot(P.bottomRightCorner<3, 3>().ldlt().solve(e_r)) / 3.0);
+    nees_tilt.push_back(e_tilt.dot(P.block<2, 2>(3, 3).ldlt().solve(e_tilt)) / 2.0);
+    nees_yaw.push_back(e_r.z() * e_r.z() / P(5, 5));
     sigma_pos_sum += std::sqrt(P.topLeftCorner<3, 3>().trace());
   };
-  const vins_test::SimRunResult r = vins_test::runOnSimulation(vins_test::simEstimatorParams(), opts, o);
-  ASSERT_TRUE(r.initialized_ns.has_value());
-  ASSERT_GT(nees.size(), 50u);
+  const vins_test::SimRunResult r = vins_test::runOnSimulation(params, opts, o);
+  EXPECT_TRUE(r.initialized_ns.has_value());
   const auto mean = [](const std::vector<double>& v) {
     double s = 0.0;
     for (double x : v) s += x;
-    return s / static_cast<double>(v.size());
+    return v.empty() ? 0.0 : s / static_cast<double>(v.size());
   };
+  NeesSummary out;
+  out.frames = nees.size();
+  out.all = mean(nees);
+  out.position = mean(nees_pos);
+  out.rotation = mean(nees_rot);
+  out.roll_pitch = mean(nees_tilt);
+  out.yaw = mean(nees_yaw);
+  out.mean_sigma_pos_m = nees.empty() ? 0.0 : sigma_pos_sum / static_cast<double>(nees.size());
   std::printf(
-      "[ covariance ] %zu frames: NEES per degree of freedom %.2f (position %.2f, rotation %.2f), "
-      "mean position sigma %.4f m\n",
-      nees.size(), mean(nees), mean(nees_pos), mean(nees_rot),
-      sigma_pos_sum / static_cast<double>(nees.size()));
+      "[ covariance ] %s, %.0f s, acc_w %g gyr_w %g: %zu frames, NEES per degree of freedom %.2f "
+      "(position %.2f, rotation %.2f: roll-pitch %.2f, yaw %.2f), mean position sigma %.4f m\n",
+      o.preset.c_str(), o.duration_s, params.acc_w, params.gyr_w, out.frames, out.all,
+      out.position, out.rotation, out.roll_pitch, out.yaw, out.mean_sigma_pos_m);
+  return out;
+}
+
+TEST(EstimatorOutputs, PoseCovarianceIsConsistentWithTheError) {
+  vins_test::SimRunOptions o;
+  o.preset = "short";
+  o.duration_s = 12.0;
+  const NeesSummary n = runAndScoreCovariance(vins_test::simEstimatorParams(), o);
+  ASSERT_GT(n.frames, 50u);
   // A covariance off by a factor of 10 either way (or in the wrong frame) fails this.
-  EXPECT_GT(mean(nees), 0.2);
-  EXPECT_LT(mean(nees), 5.0);
+  EXPECT_GT(n.all, 0.2);
+  EXPECT_LT(n.all, 5.0);
+}
+
+TEST(EstimatorOutputs, TiltCovarianceIsHonestWhenTheBiasWalkIsTheSensors) {
+  // The sensor's accelerometer bias wanders (EuRoC's ADIS16448: 3e-3 m/s^3/sqrt(Hz), 0.013 m/s^2
+  // in 20 s), and a horizontal bias error of b shows as a tilt of b / g. The original's EuRoC
+  // acc_w (4e-5, which in its discretization is a walk of 2.8e-6 m/s^3/sqrt(Hz)) holds the bias
+  // 1000 times steadier than that: the window then claims the tilt to a few hundredths of a
+  // degree while the error follows the bias, on slow motion, which barely separates the two. The
+  // sensor's own walk, converted to that discretization (acc_w = sigma_w / sqrt(dt), dt the IMU
+  // period), makes the tilt covariance honest. The shipped euroc_config.yaml carries it.
+  vins_test::SimRunOptions o;
+  o.preset = "loop";
+  o.duration_s = 60.0;
+  const EstimatorParams original = vins_test::simEstimatorParams();
+  EstimatorParams sensor = original;
+  const double dt_s = 1.0 / 200.0;
+  sensor.acc_w = o.accel_random_walk / std::sqrt(dt_s);
+  sensor.gyr_w = o.gyro_random_walk / std::sqrt(dt_s);
+  const NeesSummary n_original = runAndScoreCovariance(original, o);
+  const NeesSummary n_sensor = runAndScoreCovariance(sensor, o);
+  ASSERT_GT(n_original.frames, 300u);
+  ASSERT_GT(n_sensor.frames, 300u);
+  // With the original's walk the tilt is over-confident; with the sensor's it is not, and yaw
+  // and position stay consistent either way.
+  // (4.3 and 0.75 here; the rendered 75 s of `loop` through vins_run: 5.9 and 0.95 in rotation.)
+  EXPECT_GT(n_original.roll_pitch, 3.0);
+  EXPECT_LT(n_sensor.roll_pitch, 2.0);
+  EXPECT_GT(n_sensor.roll_pitch, 0.2);
+  EXPECT_LT(n_sensor.position, 3.0);
+  EXPECT_GT(n_sensor.position, 0.2);
+  EXPECT_LT(n_sensor.yaw, 3.0);
 }
 
 }  // namespace

@@ -38,6 +38,12 @@ std::string fmt(double v) {
   return os.str();
 }
 
+std::string fmt3(double v) {
+  std::ostringstream os;
+  os << std::setprecision(3) << v;
+  return os.str();
+}
+
 const char* lensName(SimLens lens) {
   switch (lens) {
     case SimLens::kEurocPinhole:
@@ -168,10 +174,12 @@ void writeVinsConfig(const fs::path& path, const camera_models::Camera& camera,
   const Eigen::Matrix3d R = o.T_b_c.linear();
   const Eigen::Vector3d t = o.T_b_c.translation();
   const bool time_model = o.td_s != 0.0 || o.rolling_shutter_tr_s > 0.0;
+  const double imu_dt_s = 1.0 / o.imu.rate_hz;
   out << "%YAML:1.0\n"
       << "# vins config for a generated sequence (preset " << o.preset << ", seed " << o.seed
       << (o.sceneSeed() != o.seed ? ", scene seed " + std::to_string(o.sceneSeed()) : "")
-      << ", lens " << lensName(o.lens) << "). Stock VINS-Mono EuRoC parameters.\n\n"
+      << ", lens " << lensName(o.lens) << "). The parameters of config/euroc/euroc_config.yaml\n"
+      << "# (VINS-Mono's EuRoC values, with the simulated sensor's bias walks).\n\n"
       << "imu_topic: \"/imu0\"\nimage_topic: \"/cam0/image_raw\"\noutput_path: \"output/\"\n\n"
       << cameraBlock(camera, path.parent_path() / ".camera_block.yaml") << "\n"
       << "estimate_extrinsic: 0\n"
@@ -184,8 +192,11 @@ void writeVinsConfig(const fs::path& path, const camera_models::Camera& camera,
       << "max_cnt: 150\nmin_dist: 30\nfreq: 10\nF_threshold: 1.0\nshow_track: 1\nequalize: 1\n"
       << "fisheye: 0\n\n"
       << "max_solver_time: 0.04\nmax_num_iterations: 8\nkeyframe_parallax: 10.0\n\n"
-      << "acc_n: 0.08\ngyr_n: 0.004\nacc_w: 0.00004\ngyr_w: 2.0e-6\ng_norm: "
-      << fmt(o.imu.gravity_m_s2) << "\n\n"
+      << "acc_n: 0.08\ngyr_n: 0.004\n"
+      << "# the sensor's bias walks over sqrt(dt), as config/euroc/euroc_config.yaml\n"
+      << "acc_w: " << fmt3(o.imu.accelerometer_random_walk / std::sqrt(imu_dt_s)) << "\n"
+      << "gyr_w: " << fmt3(o.imu.gyroscope_random_walk / std::sqrt(imu_dt_s)) << "\n"
+      << "g_norm: " << fmt(o.imu.gravity_m_s2) << "\n\n"
       << "loop_closure: 1\nload_previous_pose_graph: 0\nfast_relocalization: 0\n"
       << "pose_graph_save_path: \"output/pose_graph/\"\n\n"
       << "# true offset " << fmt(o.td_s) << " s: estimated from 0 when the sequence has one\n"
