@@ -54,6 +54,11 @@ else()
   set(VINS_SHARE_DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/vins)
 endif()
 
+# Installed programs and libraries find the package's own libraries through their RUNPATH, so an
+# installed vins_run also runs without setup.bash (the system's libraries stay on the default path).
+file(RELATIVE_PATH VINS_BIN_TO_LIB "/${VINS_BIN_DESTINATION}" "/${VINS_LIB_DESTINATION}")
+set(CMAKE_INSTALL_RPATH "$ORIGIN/${VINS_BIN_TO_LIB}" "$ORIGIN")
+
 # Real EuRoC fragments live beside the checkout, never inside it; tests skip when they are absent.
 get_filename_component(VINS_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
 

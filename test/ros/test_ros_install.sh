@@ -18,6 +18,14 @@ case "$share" in "$install_dir"/*) ;; *) fail "vins resolved to $share, not insi
 [[ -f "$share/config/euroc/euroc_config.yaml" ]] || fail "config not installed in $share"
 [[ -f "$share/launch/check_config.launch" ]] || fail "launch file not installed in $share"
 
+# The installed programs find the package's libraries without setup.bash's LD_LIBRARY_PATH.
+runner=$(catkin_find --first-only vins vins_run 2>/dev/null || true)
+[[ -x "$runner" ]] || runner="$install_dir/vins/lib/vins/vins_run"
+[[ -x "$runner" ]] || fail "no installed vins_run"
+env -u LD_LIBRARY_PATH "$runner" --help >/dev/null 2>&1 \
+  || fail "$runner does not start without LD_LIBRARY_PATH: $(env -u LD_LIBRARY_PATH "$runner" --help 2>&1 | head -n 2)"
+echo "installed vins_run starts without LD_LIBRARY_PATH"
+
 out=$(rosrun vins vins_config_check --quiet "$share/config/euroc/euroc_config.yaml") \
   || fail "rosrun vins vins_config_check failed: $out"
 grep -q "is a valid vins config" <<<"$out" || fail "unexpected output: $out"
