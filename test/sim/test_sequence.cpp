@@ -203,6 +203,26 @@ TEST_F(GeneratedSequence, GroundTruthPosesAndDepthMapsAgree) {
   EXPECT_LT(p90, 0.03);
 }
 
+TEST(SequenceConfig, BiasWalksFollowTheSensorAndStayValid) {
+  // acc_w = sigma / sqrt(dt) at the sequence's IMU rate; a sensor without a walk still gets a
+  // config the estimator accepts (the original's values, the floor).
+  const fs::path dir = vins_test::uniqueTempPath("vins_test_sequence_walks");
+  fs::remove_all(dir);
+  SequenceOptions options;
+  options.preset = "short";
+  options.max_duration_s = 0.3;
+  options.render_images = false;
+  options.imu.rate_hz = 400.0;
+  options.imu.accelerometer_random_walk = 0.0;
+  options.imu.gyroscope_random_walk = 1.0e-3;
+  generateSequence(options, dir.string());
+  const ConfigReader reader((dir / "vins_config.yaml").string());
+  const auto est = estimator::EstimatorParams::fromConfig(reader);
+  EXPECT_DOUBLE_EQ(est.acc_w, 4e-5);
+  EXPECT_DOUBLE_EQ(est.gyr_w, 0.02);  // 1e-3 / sqrt(1 / 400 s)
+  fs::remove_all(dir);
+}
+
 TEST(SequenceLenses, FisheyeModelsAndRollingShutterWriteConsistentFiles) {
   for (const auto& [lens, model] :
        {std::pair{SimLens::kKannalaBrandt, camera_models::ModelType::kKannalaBrandt},

@@ -193,9 +193,11 @@ void writeVinsConfig(const fs::path& path, const camera_models::Camera& camera,
       << "fisheye: 0\n\n"
       << "max_solver_time: 0.04\nmax_num_iterations: 8\nkeyframe_parallax: 10.0\n\n"
       << "acc_n: 0.08\ngyr_n: 0.004\n"
-      << "# the sensor's bias walks over sqrt(dt), as config/euroc/euroc_config.yaml\n"
-      << "acc_w: " << fmt3(o.imu.accelerometer_random_walk / std::sqrt(imu_dt_s)) << "\n"
-      << "gyr_w: " << fmt3(o.imu.gyroscope_random_walk / std::sqrt(imu_dt_s)) << "\n"
+      << "# the sensor's bias walks over sqrt(dt), as config/euroc/euroc_config.yaml (never below\n"
+      << "# the original's 0.00004 and 2.0e-6: a config needs positive values)\n"
+      << "acc_w: " << fmt3(std::max(o.imu.accelerometer_random_walk / std::sqrt(imu_dt_s), 4e-5))
+      << "\ngyr_w: " << fmt3(std::max(o.imu.gyroscope_random_walk / std::sqrt(imu_dt_s), 2e-6))
+      << "\n"
       << "g_norm: " << fmt(o.imu.gravity_m_s2) << "\n\n"
       << "loop_closure: 1\nload_previous_pose_graph: 0\nfast_relocalization: 0\n"
       << "pose_graph_save_path: \"output/pose_graph/\"\n\n"
