@@ -207,15 +207,17 @@ TEST(EstimatorOutputs, TiltCovarianceIsHonestWhenTheBiasWalkIsTheSensors) {
   o.duration_s = 60.0;
   const EstimatorParams original = vins_test::simEstimatorParams();
   EstimatorParams sensor = original;
-  const double dt_s = 1.0 / 200.0;
-  sensor.acc_w = o.accel_random_walk / std::sqrt(dt_s);
-  sensor.gyr_w = o.gyro_random_walk / std::sqrt(dt_s);
+  vins::sim::ImuNoiseParams imu;  // the harness's IMU: its rate, the options' walks
+  imu.accelerometer_random_walk = o.accel_random_walk;
+  imu.gyroscope_random_walk = o.gyro_random_walk;
+  sensor.acc_w = imu.vinsAccW();
+  sensor.gyr_w = imu.vinsGyrW();
   const NeesSummary n_original = runAndScoreCovariance(original, o);
   const NeesSummary n_sensor = runAndScoreCovariance(sensor, o);
   ASSERT_GT(n_original.frames, 300u);
   ASSERT_GT(n_sensor.frames, 300u);
-  // With the original's walk the tilt is over-confident; with the sensor's it is not, and yaw
-  // and position stay consistent either way.
+  // With the original's walk the tilt is over-confident; with the sensor's it is not, and
+  // position and yaw stay consistent.
   // (4.3 and 0.75 here; the rendered 75 s of `loop` through vins_run: 5.9 and 0.95 in rotation.)
   EXPECT_GT(n_original.roll_pitch, 3.0);
   EXPECT_LT(n_sensor.roll_pitch, 2.0);

@@ -9,6 +9,10 @@ namespace vins::sim {
 
 int64_t ImuNoiseParams::periodNs() const { return std::llround(1e9 / rate_hz); }
 
+double ImuNoiseParams::vinsAccW() const { return accelerometer_random_walk * std::sqrt(rate_hz); }
+
+double ImuNoiseParams::vinsGyrW() const { return gyroscope_random_walk * std::sqrt(rate_hz); }
+
 void ImuNoiseParams::validate() const {
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) {
     throw std::invalid_argument("ImuNoiseParams: rate_hz must be positive");

@@ -174,7 +174,6 @@ void writeVinsConfig(const fs::path& path, const camera_models::Camera& camera,
   const Eigen::Matrix3d R = o.T_b_c.linear();
   const Eigen::Vector3d t = o.T_b_c.translation();
   const bool time_model = o.td_s != 0.0 || o.rolling_shutter_tr_s > 0.0;
-  const double imu_dt_s = 1.0 / o.imu.rate_hz;
   out << "%YAML:1.0\n"
       << "# vins config for a generated sequence (preset " << o.preset << ", seed " << o.seed
       << (o.sceneSeed() != o.seed ? ", scene seed " + std::to_string(o.sceneSeed()) : "")
@@ -195,8 +194,8 @@ void writeVinsConfig(const fs::path& path, const camera_models::Camera& camera,
       << "acc_n: 0.08\ngyr_n: 0.004\n"
       << "# the sensor's bias walks over sqrt(dt), as config/euroc/euroc_config.yaml (never below\n"
       << "# the original's 0.00004 and 2.0e-6: a config needs positive values)\n"
-      << "acc_w: " << fmt3(std::max(o.imu.accelerometer_random_walk / std::sqrt(imu_dt_s), 4e-5))
-      << "\ngyr_w: " << fmt3(std::max(o.imu.gyroscope_random_walk / std::sqrt(imu_dt_s), 2e-6))
+      << "acc_w: " << fmt3(std::max(o.imu.vinsAccW(), 4e-5))
+      << "\ngyr_w: " << fmt3(std::max(o.imu.vinsGyrW(), 2e-6))
       << "\n"
       << "g_norm: " << fmt(o.imu.gravity_m_s2) << "\n\n"
       << "loop_closure: 1\nload_previous_pose_graph: 0\nfast_relocalization: 0\n"

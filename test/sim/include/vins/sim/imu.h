@@ -40,6 +40,10 @@ struct ImuNoiseParams {
 
   /// @brief Sample period in integer nanoseconds (round(1e9 / rate_hz)).
   int64_t periodNs() const;
+  /// @brief The `acc_w` and `gyr_w` of a vins (VINS-Mono) config that model these random walks:
+  /// the estimator draws each sample's bias increment as dt * N(0, w^2), so w = sigma / sqrt(dt).
+  double vinsAccW() const;
+  double vinsGyrW() const;
   /// @brief Throws std::invalid_argument on a non-positive rate or a negative noise parameter.
   void validate() const;
 };
