@@ -2,6 +2,7 @@
 add_library(vins_feature_tracker
   src/tracker_params.cpp
   src/tracker_steps.cpp
+  src/clahe.cpp
   src/shi_tomasi.cpp
   src/patch_refiner.cpp
   src/feature_tracker.cpp
@@ -11,6 +12,8 @@ add_library(vins_feature_tracker
 # The detector's score loop takes square roots of non-negative numbers: without errno handling
 # the compiler vectorizes it (2.3x faster, same values).
 set_source_files_properties(src/shi_tomasi.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# CLAHE reproduces cv::CLAHE's float rounding: one rounding per multiply and add, never fused.
+set_source_files_properties(src/clahe.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(vins_feature_tracker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vins_feature_tracker PUBLIC

@@ -191,6 +191,41 @@ int main(int argc, char** argv) {
       std::printf("%-34s %10.3f %10.3f %10.3f\n", name, st.median, st.p95, st.mean);
     }
   }
+  // CLAHE alone: cv::CLAHE (created once, as the fastest use of it) against vins::tracker::Clahe,
+  // alternating on the same image, fastest of 3 each.
+  {
+    cv::Ptr<cv::CLAHE> cv_clahe = cv::createCLAHE(vins::tracker::kClaheClipLimit,
+                                                  cv::Size(vins::tracker::kClaheTiles,
+                                                           vins::tracker::kClaheTiles));
+    vins::tracker::Clahe ours(vins::tracker::kClaheClipLimit, vins::tracker::kClaheTiles,
+                              vins::tracker::kClaheTiles);
+    std::vector<double> t_cv, t_ours;
+    std::size_t differing = 0;
+    cv::Mat a, b;
+    for (const cv::Mat& img : images) {
+      double best_cv = 1e30, best_ours = 1e30;
+      for (int rep = 0; rep < 3; ++rep) {
+        auto t0 = std::chrono::steady_clock::now();
+        cv_clahe->apply(img, a);
+        auto t1 = std::chrono::steady_clock::now();
+        ours.apply(img, &b);
+        auto t2 = std::chrono::steady_clock::now();
+        best_cv = std::min(best_cv, std::chrono::duration<double, std::milli>(t1 - t0).count());
+        best_ours = std::min(best_ours, std::chrono::duration<double, std::milli>(t2 - t1).count());
+      }
+      if (cv::norm(a, b, cv::NORM_INF) != 0.0) ++differing;
+      t_cv.push_back(best_cv);
+      t_ours.push_back(best_ours);
+    }
+    std::printf("\nCLAHE alone (clip 3, 8 x 8 tiles; %zu images, %zu with other bytes)\n",
+                images.size(), differing);
+    std::printf("%-34s %10s %10s %10s\n", "CLAHE [ms per image]", "median", "p95", "mean");
+    for (const auto& [name, v] : {std::pair<const char*, std::vector<double>*>{"cv::CLAHE", &t_cv},
+                                  {"vins::tracker::Clahe", &t_ours}}) {
+      const vins::SampleStats st = vins::sampleStats(*v);
+      std::printf("%-34s %10.3f %10.3f %10.3f\n", name, st.median, st.p95, st.mean);
+    }
+  }
   if (shift_px > 0.0) {
     std::vector<cv::Mat> moved;
     const double amplitude = 120.0;

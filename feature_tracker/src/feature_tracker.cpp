@@ -106,7 +106,12 @@ FeatureFrame FeatureTracker::processImage(std::int64_t t_ns, const cv::Mat& mono
 
   // 2. CLAHE.
   Clock::time_point t0 = Clock::now();
-  cv::Mat image = params_.equalize ? equalizeClahe(mono8) : mono8.clone();
+  cv::Mat image;
+  if (params_.equalize) {
+    clahe_.apply(mono8, &image);
+  } else {
+    image = mono8.clone();
+  }
   timings_.equalize_ms = msSince(t0);
 
   // The publish decision depends on the stamp only.

@@ -11,15 +11,13 @@ namespace vins::tracker {
 
 namespace {
 constexpr double kMinRayZ = 1e-6;  ///< unit-ray z below which normalized coordinates are undefined
-constexpr double kClaheClipLimit = 3.0;
-constexpr int kClaheTiles = 8;
 constexpr int kMinFundamentalPairs = 8;
 }  // namespace
 
 cv::Mat equalizeClahe(const cv::Mat& mono8) {
-  cv::Ptr<cv::CLAHE> clahe = cv::createCLAHE(kClaheClipLimit, cv::Size(kClaheTiles, kClaheTiles));
+  Clahe clahe(kClaheClipLimit, kClaheTiles, kClaheTiles);
   cv::Mat out;
-  clahe->apply(mono8, out);
+  clahe.apply(mono8, &out);
   return out;
 }
 

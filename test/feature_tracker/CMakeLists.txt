@@ -5,6 +5,7 @@ if(VINS_BUILD_CORE_TESTS)
     SOURCES
       test_steps.cpp
       test_shi_tomasi.cpp
+      test_clahe.cpp
       test_patch_refiner.cpp
       test_tracker.cpp
       test_rendered_sequence.cpp

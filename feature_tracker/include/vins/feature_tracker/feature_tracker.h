@@ -130,6 +130,7 @@ class FeatureTracker {
   PatchRefineOptions refine_;
   PublishGate gate_;
   ShiTomasiDetector detector_;
+  Clahe clahe_{kClaheClipLimit, kClaheTiles, kClaheTiles};
 
   std::vector<Track> tracks_;  ///< sorted by id
   std::vector<cv::Mat> prev_pyramid_;

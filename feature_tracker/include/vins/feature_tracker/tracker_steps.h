@@ -10,11 +10,16 @@
 #include <vector>
 
 #include "vins/camera_models/camera.h"
+#include "vins/feature_tracker/clahe.h"
 #include "vins/feature_tracker/shi_tomasi.h"
 
 namespace vins::tracker {
 
-/// @brief CLAHE equalization with VINS-Mono's settings: clip limit 3.0, 8 x 8 tiles.
+/// VINS-Mono's CLAHE settings (cv::createCLAHE(3.0, cv::Size(8, 8))).
+constexpr double kClaheClipLimit = 3.0;
+constexpr int kClaheTiles = 8;
+
+/// @brief CLAHE equalization with VINS-Mono's settings (vins::tracker::Clahe: cv::CLAHE's bytes).
 cv::Mat equalizeClahe(const cv::Mat& mono8);
 
 /// @brief Pyramidal Lucas-Kanade settings.
