@@ -3,6 +3,7 @@
 // image with a reason on every file it declines (colour, 16 bits, corrupt, truncated, not a PNG),
 // which vins_run then hands to cv::imread.
 #include <gtest/gtest.h>
+#include <libdeflate.h>
 
 #include <array>
 #include <cstdint>
@@ -61,6 +62,43 @@ void expectSameAsOpenCV(PngGrayReader& reader, const std::vector<std::uint8_t>& 
   for (int f = 0; f < 5; ++f) (*filters)[f] += reader.lastFilterCounts()[f];
 }
 
+/// A greyscale PNG written here, with the row filter bytes given (any filtered bytes are a valid
+/// image: the decoder only undoes them), the filtered rows random.
+std::vector<std::uint8_t> pngWithFilters(int cols, const std::vector<std::uint8_t>& filters,
+                                         std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::vector<std::uint8_t> raw;
+  for (std::uint8_t f : filters) {
+    raw.push_back(f);
+    for (int x = 0; x < cols; ++x) raw.push_back(static_cast<std::uint8_t>(rng() % 256));
+  }
+  libdeflate_compressor* c = libdeflate_alloc_compressor(6);
+  std::vector<std::uint8_t> z(libdeflate_zlib_compress_bound(c, raw.size()));
+  z.resize(libdeflate_zlib_compress(c, raw.data(), raw.size(), z.data(), z.size()));
+  libdeflate_free_compressor(c);
+  std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  const auto be32 = [&](std::uint32_t v) {
+    for (int s = 24; s >= 0; s -= 8) png.push_back(static_cast<std::uint8_t>(v >> s));
+  };
+  const auto chunk = [&](const char* type, const std::vector<std::uint8_t>& data) {
+    be32(static_cast<std::uint32_t>(data.size()));
+    const std::size_t start = png.size();
+    png.insert(png.end(), type, type + 4);
+    png.insert(png.end(), data.begin(), data.end());
+    be32(static_cast<std::uint32_t>(libdeflate_crc32(0, &png[start], png.size() - start)));
+  };
+  const std::uint32_t rows = static_cast<std::uint32_t>(filters.size());
+  const std::uint32_t w = static_cast<std::uint32_t>(cols);
+  chunk("IHDR", {static_cast<std::uint8_t>(w >> 24), static_cast<std::uint8_t>(w >> 16),
+                 static_cast<std::uint8_t>(w >> 8), static_cast<std::uint8_t>(w),
+                 static_cast<std::uint8_t>(rows >> 24), static_cast<std::uint8_t>(rows >> 16),
+                 static_cast<std::uint8_t>(rows >> 8), static_cast<std::uint8_t>(rows), 8, 0, 0,
+                 0, 0});
+  chunk("IDAT", z);
+  chunk("IEND", {});
+  return png;
+}
+
 }  // namespace
 
 TEST(PngGrayReader, SamePixelsAsOpenCV) {
@@ -85,6 +123,37 @@ TEST(PngGrayReader, SamePixelsAsOpenCV) {
   for (int f = 0; f < 5; ++f) EXPECT_GT(filters[f], 0) << "filter " << f;
   std::printf("rows per filter (None, Sub, Up, Average, Paeth): %d %d %d %d %d\n", filters[0],
               filters[1], filters[2], filters[3], filters[4]);
+}
+
+TEST(PngGrayReader, EveryPairOfRowFilters) {
+  // The reader undoes two rows at a time, with a loop per pair of filters: rows 2k and 2k + 1
+  // take every ordered pair once, an odd last row is undone alone (each filter in turn).
+  PngGrayReader reader;
+  for (std::uint8_t last = 0; last < 5; ++last) {
+    std::vector<std::uint8_t> filters;
+    for (std::uint8_t k = 0; k < 25; ++k) {
+      filters.push_back(k / 5);
+      filters.push_back(k % 5);
+    }
+    filters.push_back(last);
+    for (int cols : {1, 2, 31, 752}) {
+      const std::vector<std::uint8_t> png = pngWithFilters(cols, filters, 7u * cols + last);
+      std::string why;
+      const cv::Mat ours = reader.decode(png, &why);
+      const cv::Mat ref = cv::imdecode(png, cv::IMREAD_GRAYSCALE);
+      ASSERT_FALSE(ref.empty());
+      ASSERT_FALSE(ours.empty()) << why;
+      EXPECT_EQ(cv::norm(ours, ref, cv::NORM_INF), 0.0) << cols << " columns, last row " << +last;
+      EXPECT_EQ(reader.lastFilterCounts(),
+                (std::array<int, 5>{10 + (last == 0), 10 + (last == 1), 10 + (last == 2),
+                                    10 + (last == 3), 10 + (last == 4)}));
+    }
+  }
+  // A filter byte above 4 anywhere is refused.
+  std::vector<std::uint8_t> bad = {4, 3, 5, 1};
+  std::string why;
+  EXPECT_TRUE(reader.decode(pngWithFilters(16, bad, 1), &why).empty());
+  EXPECT_EQ(why, "has an unknown row filter");
 }
 
 TEST(PngGrayReader, RealEurocImages) {

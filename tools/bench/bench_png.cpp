@@ -5,6 +5,7 @@
 // alternating: the host's speed drifts), one thread. Prints median, 95th percentile and mean per
 // image, and the images whose pixels differ (must be 0). Default: the shared EuRoC snippet.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -53,6 +54,7 @@ int main(int argc, char** argv) {
   vins::runner::PngGrayReader reader;
   std::vector<double> t_cv, t_ours;
   int differing = 0, declined = 0;
+  std::array<long, 5> filters{};
   for (const std::string& f : files) {
     double best_cv = 1e30, best_ours = 1e30;
     cv::Mat a, b;
@@ -64,6 +66,7 @@ int main(int argc, char** argv) {
       b = reader.read(f);
       best_ours = std::min(best_ours, msSince(t0));
     }
+    for (int k = 0; k < 5; ++k) filters[k] += reader.lastFilterCounts()[k];
     if (b.empty()) {
       ++declined;
     } else if (a.size() != b.size() || cv::norm(a, b, cv::NORM_INF) != 0.0) {
@@ -75,6 +78,11 @@ int main(int argc, char** argv) {
   std::printf("vins_png_bench: %zu images in %s, fastest of %d passes, 1 thread; %d declined "
               "(cv::imread reads those), %d with other pixels\n",
               files.size(), cam_dir.c_str(), passes, declined, differing);
+  const double rows = static_cast<double>(filters[0] + filters[1] + filters[2] + filters[3] +
+                                          filters[4]);
+  std::printf("row filters: None %.1f %%, Sub %.1f %%, Up %.1f %%, Average %.1f %%, Paeth %.1f %%\n",
+              100.0 * filters[0] / rows, 100.0 * filters[1] / rows, 100.0 * filters[2] / rows,
+              100.0 * filters[3] / rows, 100.0 * filters[4] / rows);
   std::printf("%-26s %10s %10s %10s\n", "decoder [ms per image]", "median", "p95", "mean");
   const vins::SampleStats a = vins::sampleStats(t_cv), b = vins::sampleStats(t_ours);
   std::printf("%-26s %10.3f %10.3f %10.3f\n", "cv::imread", a.median, a.p95, a.mean);
