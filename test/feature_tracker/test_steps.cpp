@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 #include <random>
 #include <set>
+#include <utility>
 #include <vector>
 
 #include "tracker_test_helpers.h"
@@ -67,6 +69,42 @@ TEST(TrackerSteps, KltTracksALargeShiftThroughThePyramid) {
   trackShift(-21.3, 12.4, &err, &found);
   EXPECT_GE(found, 0.95);
   EXPECT_LT(median(err), 0.05);
+}
+
+TEST(TrackerSteps, KltOnKeptPyramidsIsTheOriginalsCallBitForBit) {
+  // VINS-Mono calls calcOpticalFlowPyrLK(prev_img, cur_img, ...), building both pyramids each
+  // time; the tracker builds each image's pyramid once and keeps it. Same points, same status,
+  // same float coordinates, also for points at the image's edges (windows reaching into the
+  // pyramid's borders) and for a motion the pyramid has to recover.
+  const auto blobs = vins_tracker_test::randomBlobs();
+  const vt::KltOptions klt;
+  for (const auto& [du, dv] : {std::pair<double, double>{2.6, -1.7}, {-21.3, 12.4}, {0.0, 0.0}}) {
+    cv::Mat a = vins_tracker_test::blobImage(blobs);
+    cv::Mat b = vins_tracker_test::blobImage(blobs, du, dv);
+    cv::Mat noise(a.size(), CV_8UC1);
+    cv::randn(noise, 0, 3);
+    b += noise;
+    std::vector<cv::Point2f> pts = vt::detectCorners(a, cv::Mat(), 150, 30, {});
+    for (const cv::Point2f& edge : {cv::Point2f(0.5f, 0.5f), cv::Point2f(1.0f, 200.0f),
+                                    cv::Point2f(kCols - 1.5f, kRows - 1.2f),
+                                    cv::Point2f(300.25f, kRows - 2.0f)}) {
+      pts.push_back(edge);
+    }
+    std::vector<cv::Point2f> ours;
+    const auto status =
+        vt::trackKlt(vt::buildKltPyramid(a, klt), vt::buildKltPyramid(b, klt), pts, &ours, klt);
+    std::vector<cv::Point2f> ref;
+    std::vector<std::uint8_t> ref_status;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(a, b, pts, ref, ref_status, err,
+                             cv::Size(klt.window_px, klt.window_px), klt.pyramid_levels);
+    ASSERT_EQ(status, ref_status);
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      if (status[i] == 0) continue;
+      EXPECT_EQ(ours[i].x, ref[i].x) << i;
+      EXPECT_EQ(ours[i].y, ref[i].y) << i;
+    }
+  }
 }
 
 TEST(TrackerSteps, InBorderKeepsOnePixelMargin) {

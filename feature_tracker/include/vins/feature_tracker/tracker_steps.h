@@ -28,7 +28,7 @@ struct KltOptions {
   int pyramid_levels = 3;  ///< levels above the full-resolution image
 };
 
-/// @brief Image pyramid (with Scharr derivatives) for trackKlt(); build it once per image and use
+/// @brief Image pyramid (images only, with OpenCV's borders) for trackKlt(); build it once per image and use
 /// it as the "next" image now and as the "previous" image at the next frame.
 std::vector<cv::Mat> buildKltPyramid(const cv::Mat& mono8, const KltOptions& options);
 
