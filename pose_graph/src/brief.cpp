@@ -112,17 +112,36 @@ bool BriefExtractor::describe(const cv::Mat& smoothed, const cv::Point2f& px,
   return true;
 }
 
-std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParams& params) {
+std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParams& params,
+                                           FastThresholdHint* hint) {
   if (image.empty() || image.type() != CV_8UC1) {
     throw std::invalid_argument("detectFastCorners: expected a non-empty CV_8UC1 image");
   }
+  const auto detectInBounds = [&](int threshold) {
+    std::vector<cv::KeyPoint> keypoints;
+    cv::FAST(image, keypoints, threshold, /*nonmaxSuppression=*/true);
+    keypoints.erase(std::remove_if(keypoints.begin(), keypoints.end(),
+                                   [&](const cv::KeyPoint& k) {
+                                     return !BriefExtractor::inBounds(k.pt, image.cols, image.rows);
+                                   }),
+                    keypoints.end());
+    return keypoints;
+  };
   std::vector<cv::KeyPoint> keypoints;
-  cv::FAST(image, keypoints, params.threshold, /*nonmaxSuppression=*/true);
-  keypoints.erase(std::remove_if(keypoints.begin(), keypoints.end(),
-                                 [&](const cv::KeyPoint& k) {
-                                   return !BriefExtractor::inBounds(k.pt, image.cols, image.rows);
-                                 }),
-                  keypoints.end());
+  const bool capped = params.max_corners > 0;
+  bool found = false;
+  if (hint != nullptr && capped && hint->weakest_kept_response > params.threshold) {
+    ++hint->runs;
+    // Three quarters of the way from the threshold to the last image's weakest kept corner:
+    // images in a sequence change slowly, so this nearly always still finds max_corners.
+    const int start = params.threshold + (hint->weakest_kept_response - params.threshold) * 3 / 4;
+    keypoints = detectInBounds(start);
+    found = static_cast<int>(keypoints.size()) >= params.max_corners;
+    if (!found) ++hint->reruns;
+  } else if (hint != nullptr) {
+    ++hint->runs;
+  }
+  if (!found) keypoints = detectInBounds(params.threshold);
   const auto stronger = [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
     if (a.response != b.response) return a.response > b.response;
     if (a.pt.y != b.pt.y) return a.pt.y < b.pt.y;
@@ -130,12 +149,17 @@ std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParam
   };
   // A total order (no two corners share a pixel), so sorting only the strongest max_corners gives
   // the same list as sorting them all.
-  if (params.max_corners > 0 && static_cast<int>(keypoints.size()) > params.max_corners) {
+  if (capped && static_cast<int>(keypoints.size()) > params.max_corners) {
     const auto keep = keypoints.begin() + params.max_corners;
     std::nth_element(keypoints.begin(), keep, keypoints.end(), stronger);
     keypoints.erase(keep, keypoints.end());
   }
   std::sort(keypoints.begin(), keypoints.end(), stronger);
+  if (hint != nullptr) {
+    hint->weakest_kept_response = capped && static_cast<int>(keypoints.size()) == params.max_corners
+                                      ? static_cast<int>(keypoints.back().response)
+                                      : 0;
+  }
   std::vector<cv::Point2f> out;
   out.reserve(keypoints.size());
   for (const cv::KeyPoint& k : keypoints) out.push_back(k.pt);

@@ -27,7 +27,8 @@ size_t KeyframeFeatures::memoryBytes() const {
 
 KeyframeFeatures extractKeyframeFeatures(const cv::Mat& image,
                                          const std::vector<cv::Point2f>& window_px,
-                                         const KeyframeFeatureParams& params) {
+                                         const KeyframeFeatureParams& params,
+                                         FastThresholdHint* fast_hint) {
   const BriefExtractor extractor(params.brief);
   const cv::Mat smoothed = extractor.smooth(image);  // validates the image
   KeyframeFeatures f;
@@ -42,7 +43,7 @@ KeyframeFeatures extractKeyframeFeatures(const cv::Mat& image,
     f.window_descriptors.push_back(d);
   }
   // FAST runs on the raw image (as the original); only the tests see the smoothed one.
-  const std::vector<cv::Point2f> corners = detectFastCorners(image, params.fast);
+  const std::vector<cv::Point2f> corners = detectFastCorners(image, params.fast, fast_hint);
   f.fast_px.reserve(corners.size());
   f.fast_descriptors.reserve(corners.size());
   for (const cv::Point2f& c : corners) {

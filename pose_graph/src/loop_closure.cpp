@@ -119,7 +119,7 @@ LoopClosure::AddResult LoopClosure::addKeyframe(const KeyframeInput& in) {
   const auto t0 = std::chrono::steady_clock::now();
   LoopKeyframe keyframe = makeLoopKeyframe(index, in.t_ns, in.T_w_b, in.image, window_px,
                                            window_points_w, *vocabulary_, params_.detector.features,
-                                           params_.detector.direct_index_level);
+                                           params_.detector.direct_index_level, &fast_hint_);
   stats_.describe_s += secondsSince(t0);
   LoopDetector::Report report;
   const std::optional<LoopMatch> match = detector_->detect(keyframe, &report);

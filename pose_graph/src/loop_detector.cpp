@@ -49,7 +49,8 @@ LoopKeyframe makeLoopKeyframe(int index, int64_t t_ns, const Eigen::Isometry3d& 
                               const cv::Mat& image, const std::vector<cv::Point2f>& window_px,
                               const std::vector<Eigen::Vector3d>& window_points_w,
                               const Vocabulary& vocabulary,
-                              const KeyframeFeatureParams& feature_params, int direct_index_level) {
+                              const KeyframeFeatureParams& feature_params, int direct_index_level,
+                              FastThresholdHint* fast_hint) {
   if (!window_points_w.empty() && window_points_w.size() != window_px.size()) {
     throw std::invalid_argument("makeLoopKeyframe: " + std::to_string(window_px.size()) +
                                 " window points but " + std::to_string(window_points_w.size()) +
@@ -59,7 +60,7 @@ LoopKeyframe makeLoopKeyframe(int index, int64_t t_ns, const Eigen::Isometry3d& 
   kf.index = index;
   kf.t_ns = t_ns;
   kf.T_w_b = T_w_b;
-  kf.features = extractKeyframeFeatures(image, window_px, feature_params);
+  kf.features = extractKeyframeFeatures(image, window_px, feature_params, fast_hint);
   if (!window_points_w.empty()) {
     kf.window_points_w.reserve(kf.features.window_ids.size());
     for (int id : kf.features.window_ids) kf.window_points_w.push_back(window_points_w[id]);
@@ -334,7 +335,7 @@ std::optional<LoopMatch> LoopDetector::addKeyframe(
   const auto t0 = Clock::now();
   LoopKeyframe keyframe = makeLoopKeyframe(index, t_ns, T_w_b, image, window_px, window_points_w,
                                            *vocabulary_, params_.features,
-                                           params_.direct_index_level);
+                                           params_.direct_index_level, &fast_hint_);
   const double describe_ms = msSince(t0);
   std::optional<LoopMatch> result = addKeyframe(std::move(keyframe), report);
   if (report != nullptr) report->describe_ms = describe_ms;

@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <memory>
+#include <opencv2/imgproc.hpp>
 #include <set>
+#include <vector>
 
 #include "pose_graph_test_helpers.h"
 #include "vins/pose_graph/brief.h"
@@ -161,6 +163,51 @@ TEST(Brief, FastKeepsTheStrongestInBounds) {
   EXPECT_EQ(detectFastCorners(img), best);  // deterministic
   EXPECT_THROW(detectFastCorners(cv::Mat()), std::invalid_argument);
   EXPECT_THROW(BriefExtractor(BriefParams{2.0, 8}), std::invalid_argument);
+}
+
+TEST(Brief, FastThresholdHintChangesNothingButTheSearch) {
+  // A walk through the scene (consecutive keyframes), then an image with far fewer corners (the
+  // hint from the textured ones is then too high and the detection must run again), then a
+  // blank one (no corner at all).
+  auto scene = std::make_shared<render::Scene>(render::SceneParams{});
+  render::RendererOptions ro;
+  ro.supersampling = 1;
+  const render::Renderer r(scene, vins_render_test::eurocCam0(), ro);
+  std::vector<cv::Mat> images;
+  for (int i = 0; i < 6; ++i) {
+    images.push_back(r.render(
+        vins_render_test::lookPose(Eigen::Vector3d(0.1 * i, -0.05 * i, 1.5), 0.4 + 0.05 * i, 0.1)));
+  }
+  cv::Mat soft;
+  cv::GaussianBlur(images[0], soft, cv::Size(7, 7), 3.0);
+  images.push_back(soft);
+  images.push_back(cv::Mat(images[0].size(), CV_8UC1, cv::Scalar(90)));
+
+  for (const FastParams params : {FastParams{20, 500}, FastParams{20, 50}, FastParams{35, 200},
+                                  FastParams{20, 0}}) {
+    FastThresholdHint hint;
+    for (size_t i = 0; i < images.size(); ++i) {
+      const std::vector<cv::Point2f> plain = detectFastCorners(images[i], params);
+      EXPECT_EQ(detectFastCorners(images[i], params, &hint), plain)
+          << "image " << i << ", max " << params.max_corners;
+    }
+    EXPECT_EQ(hint.runs, static_cast<int>(images.size()));
+    if (params.max_corners == 0) {
+      EXPECT_EQ(hint.weakest_kept_response, 0);  // nothing to search for without a cap
+      continue;
+    }
+    EXPECT_GE(hint.reruns, 1) << "the blurred image needs the configured threshold";
+    EXPECT_LE(hint.reruns, 2);
+    EXPECT_EQ(hint.weakest_kept_response, 0);  // after the blank image
+  }
+  // A hint far too high or far too low still gives the plain result.
+  for (int start : {255, 21, 1000}) {
+    FastThresholdHint hint;
+    hint.weakest_kept_response = start;
+    EXPECT_EQ(detectFastCorners(images[2], FastParams{}, &hint),
+              detectFastCorners(images[2], FastParams{}));
+    EXPECT_GT(hint.weakest_kept_response, 20);
+  }
 }
 
 }  // namespace

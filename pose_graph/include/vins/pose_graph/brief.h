@@ -96,9 +96,29 @@ struct FastParams {
   int max_corners = 500;  ///< keep the strongest this many (0: keep all)
 };
 
+/// @brief Where the last detection's weakest kept corner was: a search hint that changes only the
+/// time a detection takes, never its corners.
+///
+/// A corner's FAST response does not depend on the threshold it was found at, and cv::FAST at
+/// threshold t returns exactly the corners of a lower threshold whose response is >= t, with
+/// the same non-maximum suppression among them (a weaker neighbour cannot suppress them). So
+/// when the strongest max_corners of a run at the configured threshold all have a response of
+/// at least t, a run at t finds the same ones. The hint starts the search at a threshold below
+/// the last image's weakest kept response; with fewer than max_corners found there it runs again
+/// at the configured threshold. On the generated sequences (6700 corners per image at 20, the
+/// 500th at 88-98) FAST takes 0.35 instead of 2.0 ms; on EuRoC V1_01 (885, the 500th at 42-46)
+/// 0.26 instead of 0.41 ms.
+struct FastThresholdHint {
+  int weakest_kept_response = 0;  ///< 0: no hint (run at the configured threshold)
+  int runs = 0;                   ///< detections made with this hint
+  int reruns = 0;                 ///< of those, the ones that had to run again at the threshold
+};
+
 /// @brief FAST corners of @p image (CV_8UC1) at least kBriefMaxOffsetPx from the border, the
 /// strongest @p params.max_corners of them; order: response descending, then row, then column
-/// (deterministic).
-std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParams& params = {});
+/// (deterministic). @p hint (optional, updated) makes consecutive calls faster and leaves the
+/// result unchanged (see FastThresholdHint).
+std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParams& params = {},
+                                           FastThresholdHint* hint = nullptr);
 
 }  // namespace vins::pose_graph

@@ -39,9 +39,11 @@ struct KeyframeFeatures {
 };
 
 /// @brief Describes @p window_px (dropping points within kBriefMaxOffsetPx of the border) and
-/// detects and describes the FAST corners of @p image (CV_8UC1).
+/// detects and describes the FAST corners of @p image (CV_8UC1). @p fast_hint: see
+/// detectFastCorners() (speed only).
 KeyframeFeatures extractKeyframeFeatures(const cv::Mat& image,
                                          const std::vector<cv::Point2f>& window_px,
-                                         const KeyframeFeatureParams& params = {});
+                                         const KeyframeFeatureParams& params = {},
+                                         FastThresholdHint* fast_hint = nullptr);
 
 }  // namespace vins::pose_graph

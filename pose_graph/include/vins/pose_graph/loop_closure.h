@@ -204,6 +204,7 @@ class LoopClosure {
   std::vector<int> held_;  ///< indices of the held keyframes, increasing
   std::optional<RelocalizationMatch> last_loop_;
   Stats stats_;
+  FastThresholdHint fast_hint_;  ///< the last keyframe's FAST threshold (speed only)
   /// What updateResultCsv() last wrote: its path, the graph's poses revision then and the
   /// newest keyframe index in the file (nullopt: nothing written yet).
   struct ResultFileState {

@@ -77,13 +77,14 @@ struct LoopKeyframe {
 /// @brief Describes @p image at @p window_px (the estimator's window features, with their 3-D
 /// points @p window_points_w, same length or empty) plus the FAST corners, and fills the bag of
 /// words; window points dropped at the border drop their 3-D point too. Throws
-/// std::invalid_argument on mismatched lengths.
+/// std::invalid_argument on mismatched lengths. @p fast_hint: see detectFastCorners() (speed
+/// only).
 LoopKeyframe makeLoopKeyframe(int index, int64_t t_ns, const Eigen::Isometry3d& T_w_b,
                               const cv::Mat& image, const std::vector<cv::Point2f>& window_px,
                               const std::vector<Eigen::Vector3d>& window_points_w,
                               const Vocabulary& vocabulary,
                               const KeyframeFeatureParams& feature_params = {},
-                              int direct_index_level = 2);
+                              int direct_index_level = 2, FastThresholdHint* fast_hint = nullptr);
 
 /// @brief One descriptor match.
 struct DescriptorMatch {
@@ -244,6 +245,7 @@ class LoopDetector {
   LoopDetectorParams params_;
   KeyframeDatabase database_;
   LoopVerifier verifier_;
+  FastThresholdHint fast_hint_;  ///< the last keyframe's FAST threshold (speed only)
   std::map<int, LoopKeyframe> keyframes_;
 };
 
