@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <unordered_map>
 
 #include "estimator_internal.h"
@@ -255,6 +256,22 @@ void Estimator::optimize() {
 
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_SCHUR;
+  // The Schur complement eliminates the inverse depths, and only them. Left to itself Ceres
+  // picks its own independent set, which also takes every other speed-bias block: the
+  // eliminated rows then mix 2-row visual and 15-row IMU terms, and Ceres falls back to its
+  // generic eliminator instead of the one specialized for 2-row residuals.
+  // (Without any depth in the problem Ceres chooses, as before.)
+  if (k > 0) {
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    std::vector<double*> blocks;
+    problem.GetParameterBlocks(&blocks);
+    const double* depth_begin = para_inv_depth_.data();
+    const double* depth_end = depth_begin + k;
+    for (double* b : blocks) {
+      ordering->AddElementToGroup(b, (b >= depth_begin && b < depth_end) ? 0 : 1);
+    }
+    options.linear_solver_ordering = ordering;
+  }
   options.trust_region_strategy_type = ceres::DOGLEG;
   options.max_num_iterations = params_.max_num_iterations;
   options.function_tolerance = params_.solver_function_tolerance;
