@@ -105,9 +105,9 @@ struct FastParams {
 /// when the strongest max_corners of a run at the configured threshold all have a response of
 /// at least t, a run at t finds the same ones. The hint starts the search at a threshold below
 /// the last image's weakest kept response; with fewer than max_corners found there it runs again
-/// at the configured threshold. On the generated sequences (6700 corners per image at 20, the
-/// 500th at 88-98) FAST takes 0.35 instead of 2.0 ms; on EuRoC V1_01 (885, the 500th at 42-46)
-/// 0.26 instead of 0.41 ms.
+/// at the configured threshold. cv::FAST alone on the generated sequences (6700 corners per image
+/// at 20, the 500th at 88-98): 2.0 ms at 20, 0.64 at 60, 0.35 at 80; on EuRoC V1_01 (885, the
+/// 500th at 42-46): 0.41 ms at 20, 0.26 at 40.
 struct FastThresholdHint {
   int weakest_kept_response = 0;  ///< 0: no hint (run at the configured threshold)
   int runs = 0;                   ///< detections made with this hint
