@@ -130,16 +130,14 @@ std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParam
   std::vector<cv::KeyPoint> keypoints;
   const bool capped = params.max_corners > 0;
   bool found = false;
+  if (hint != nullptr) ++hint->runs;
   if (hint != nullptr && capped && hint->weakest_kept_response > params.threshold) {
-    ++hint->runs;
     // Three quarters of the way from the threshold to the last image's weakest kept corner:
     // images in a sequence change slowly, so this nearly always still finds max_corners.
     const int start = params.threshold + (hint->weakest_kept_response - params.threshold) * 3 / 4;
     keypoints = detectInBounds(start);
     found = static_cast<int>(keypoints.size()) >= params.max_corners;
     if (!found) ++hint->reruns;
-  } else if (hint != nullptr) {
-    ++hint->runs;
   }
   if (!found) keypoints = detectInBounds(params.threshold);
   const auto stronger = [](const cv::KeyPoint& a, const cv::KeyPoint& b) {

@@ -32,6 +32,11 @@ void poseToArray(const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double* out
   out[6] = q.w();
 }
 
+/// True when parameter block @p b is one of the inverse depths in @p depths.
+bool isDepthBlock(const std::vector<double>& depths, const double* b) {
+  return b >= depths.data() && b < depths.data() + depths.size();
+}
+
 Eigen::Matrix3d rotationOf(const double* pose) {
   return Eigen::Quaterniond(pose[6], pose[3], pose[4], pose[5]).normalized().toRotationMatrix();
 }
@@ -257,19 +262,15 @@ void Estimator::optimize() {
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_SCHUR;
   // The Schur complement eliminates the inverse depths, and only them. Left to itself Ceres
-  // picks its own independent set, which also takes every other speed-bias block: the
-  // eliminated rows then mix 2-row visual and 15-row IMU terms, and Ceres falls back to its
-  // generic eliminator instead of the one specialized for 2-row residuals.
+  // picks its own independent set, which put other blocks in the eliminated group too: its
+  // eliminated rows were then not all 2-row visual residuals, and it fell back to its generic
+  // SchurEliminator<-1,-1,-1> instead of the one specialized for 2-row residuals.
   // (Without any depth in the problem Ceres chooses, as before.)
   if (k > 0) {
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     std::vector<double*> blocks;
     problem.GetParameterBlocks(&blocks);
-    const double* depth_begin = para_inv_depth_.data();
-    const double* depth_end = depth_begin + k;
-    for (double* b : blocks) {
-      ordering->AddElementToGroup(b, (b >= depth_begin && b < depth_end) ? 0 : 1);
-    }
+    for (double* b : blocks) ordering->AddElementToGroup(b, isDepthBlock(para_inv_depth_, b) ? 0 : 1);
     options.linear_solver_ordering = ordering;
   }
   options.trust_region_strategy_type = ceres::DOGLEG;
@@ -336,12 +337,10 @@ bool Estimator::solvedPoseCovariance(ceres::Problem* problem,
   // residual: their part of the Hessian is diagonal and is eliminated in closed form).
   std::vector<double*> all;
   problem->GetParameterBlocks(&all);
-  const double* depth_begin = para_inv_depth_.data();
-  const double* depth_end = depth_begin + para_inv_depth_.size();
   std::vector<double*> states, depths;
   for (double* b : all) {
     if (problem->IsParameterBlockConstant(b)) continue;
-    ((b >= depth_begin && b < depth_end) ? depths : states).push_back(b);
+    (isDepthBlock(para_inv_depth_, b) ? depths : states).push_back(b);
   }
   std::unordered_map<const double*, int> col;
   int nx = 0;
