@@ -53,39 +53,43 @@ bool warpedPatchInside(const cv::Mat& im, const AffineWarp& w, int half) {
   return true;
 }
 
-/// One pass over the patch warped by @p w; false when it leaves the image.
+/// One pass over the patch warped by @p w (patch_sampling.h); false when it leaves the image.
 bool accumulate(const cv::Mat& im, const PatchTemplate& tpl, const AffineWarp& w, PatchSums* out) {
-  const int half = tpl.half_px;
-  if (!warpedPatchInside(im, w, half)) return false;
-  PatchSums s;
-  std::size_t k = 0;
-  for (int dy = -half; dy <= half; ++dy) {
-    double x = w.A(0, 0) * -half + w.A(0, 1) * dy + w.t_px.x();
-    double y = w.A(1, 0) * -half + w.A(1, 1) * dy + w.t_px.y();
-    for (int dx = -half; dx <= half; ++dx, ++k, x += w.A(0, 0), y += w.A(1, 0)) {
-      const int x0 = static_cast<int>(x);
-      const int y0 = static_cast<int>(y);
-      const double ax = x - x0;
-      const double ay = y - y0;
-      const std::uint8_t* r0 = im.ptr<std::uint8_t>(y0) + x0;
-      const std::uint8_t* r1 = r0 + im.step[0];
-      const double g =
-          (1.0 - ay) * ((1.0 - ax) * r0[0] + ax * r0[1]) + ay * ((1.0 - ax) * r1[0] + ax * r1[1]);
-      s.sum_i += g;
-      s.sum_ii += g * g;
-      s.sum_it += g * tpl.grey[k];
-      s.sd_i.noalias() += tpl.steepest[k] * g;
-    }
-  }
-  *out = s;
+  if (!warpedPatchInside(im, w, tpl.half_px)) return false;
+  PatchSampleSums sums;
+  samplePatch(patchSampleInput(im, tpl, w), &sums);
+  out->sum_i = sums.sum_i;
+  out->sum_ii = sums.sum_ii;
+  out->sum_it = sums.sum_it;
+  for (int j = 0; j < 6; ++j) out->sd_i(j) = sums.sd_i[j];
   return true;
 }
 
 }  // namespace
 
+PatchSampleInput patchSampleInput(const cv::Mat& mono8, const PatchTemplate& tpl,
+                                  const AffineWarp& w) {
+  PatchSampleInput in;
+  in.image = mono8.data;
+  in.step = mono8.step[0];
+  in.half_px = tpl.half_px;
+  in.row_stride = tpl.row_stride;
+  in.grey = tpl.grey.data();
+  in.steepest = tpl.steepest.data();
+  in.a[0] = w.A(0, 0);
+  in.a[1] = w.A(0, 1);
+  in.a[2] = w.A(1, 0);
+  in.a[3] = w.A(1, 1);
+  in.t_px[0] = w.t_px.x();
+  in.t_px[1] = w.t_px.y();
+  return in;
+}
+
 std::optional<PatchTemplate> makePatchTemplate(const cv::Mat& mono8, const cv::Point2f& centre_px,
                                                int half_px) {
-  if (mono8.empty() || mono8.type() != CV_8UC1 || half_px < 1) return std::nullopt;
+  if (mono8.empty() || mono8.type() != CV_8UC1 || half_px < 1 || half_px > kMaxPatchHalf) {
+    return std::nullopt;
+  }
   const int ring = half_px + 1;
   const int side = 2 * ring + 1;
   std::vector<double> big(static_cast<std::size_t>(side) * side);
@@ -96,11 +100,12 @@ std::optional<PatchTemplate> makePatchTemplate(const cv::Mat& mono8, const cv::P
       big[static_cast<std::size_t>((dy + ring) * side + dx + ring)] = g;
     }
   }
-  PatchTemplate tpl;
-  tpl.half_px = half_px;
-  const std::size_t n = static_cast<std::size_t>(2 * half_px + 1) * (2 * half_px + 1);
-  tpl.grey.reserve(n);
-  tpl.steepest.reserve(n);
+  const int patch_side = 2 * half_px + 1;
+  const std::size_t n = static_cast<std::size_t>(patch_side) * patch_side;
+  std::vector<float> grey;
+  std::vector<Eigen::Matrix<double, 6, 1>> steepest;
+  grey.reserve(n);
+  steepest.reserve(n);
   Eigen::Matrix<double, 6, 6> hessian = Eigen::Matrix<double, 6, 6>::Zero();
   auto at = [&](int dx, int dy) {
     return big[static_cast<std::size_t>((dy + ring) * side + dx + ring)];
@@ -111,8 +116,8 @@ std::optional<PatchTemplate> makePatchTemplate(const cv::Mat& mono8, const cv::P
       const double gy = 0.5 * (at(dx, dy + 1) - at(dx, dy - 1));
       Eigen::Matrix<double, 6, 1> sd;
       sd << gx * dx, gx * dy, gy * dx, gy * dy, gx, gy;
-      tpl.grey.push_back(static_cast<float>(at(dx, dy)));
-      tpl.steepest.push_back(sd);
+      grey.push_back(static_cast<float>(at(dx, dy)));
+      steepest.push_back(sd);
     }
   }
   // Project the brightness model out of the steepest-descent images (Baker and Matthews, part 3,
@@ -120,31 +125,49 @@ std::optional<PatchTemplate> makePatchTemplate(const cv::Mat& mono8, const cv::P
   // the constant image and to T; without the projection the Hessian over-counts those directions
   // and Gauss-Newton converges only linearly (about 0.8 per iteration on a 6 % scale change).
   double mean_t = 0.0;
-  for (const float g : tpl.grey) mean_t += g;
+  for (const float g : grey) mean_t += g;
   mean_t /= static_cast<double>(n);
   double var_t = 0.0;
   Eigen::Matrix<double, 6, 1> sum_sd = Eigen::Matrix<double, 6, 1>::Zero();
   Eigen::Matrix<double, 6, 1> sum_sd_t = Eigen::Matrix<double, 6, 1>::Zero();
   for (std::size_t k = 0; k < n; ++k) {
-    const double dt = tpl.grey[k] - mean_t;
+    const double dt = grey[k] - mean_t;
     var_t += dt * dt;
-    sum_sd += tpl.steepest[k];
-    sum_sd_t += tpl.steepest[k] * dt;
+    sum_sd += steepest[k];
+    sum_sd_t += steepest[k] * dt;
   }
   if (!(var_t > 0.0)) return std::nullopt;
-  tpl.mean_t = mean_t;
-  tpl.var_t = var_t;
   for (std::size_t k = 0; k < n; ++k) {
-    const double dt = tpl.grey[k] - mean_t;
-    tpl.steepest[k] -= sum_sd / static_cast<double>(n) + sum_sd_t * (dt / var_t);
-    hessian.noalias() += tpl.steepest[k] * tpl.steepest[k].transpose();
+    const double dt = grey[k] - mean_t;
+    steepest[k] -= sum_sd / static_cast<double>(n) + sum_sd_t * (dt / var_t);
+    hessian.noalias() += steepest[k] * steepest[k].transpose();
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(hessian);
   const double max_ev = eig.eigenvalues().maxCoeff();
   if (!(max_ev > 0.0) || eig.eigenvalues().minCoeff() < kMinHessianRatio * max_ev) {
     return std::nullopt;
   }
+  PatchTemplate tpl;
+  tpl.half_px = half_px;
+  tpl.pixels = static_cast<int>(n);
+  tpl.mean_t = mean_t;
+  tpl.var_t = var_t;
   tpl.hessian_inv = hessian.inverse();
+  // The sampling loop's layout: rows padded to whole vector blocks, parameters as planes.
+  tpl.row_stride = (patch_side + kPatchLanes - 1) / kPatchLanes * kPatchLanes;
+  const std::size_t plane = static_cast<std::size_t>(patch_side) * tpl.row_stride;
+  tpl.grey.assign(plane, 0.0f);
+  tpl.steepest.assign(6 * plane, 0.0f);
+  for (int r = 0; r < patch_side; ++r) {
+    for (int c = 0; c < patch_side; ++c) {
+      const std::size_t k = static_cast<std::size_t>(r) * patch_side + c;
+      const std::size_t padded = static_cast<std::size_t>(r) * tpl.row_stride + c;
+      tpl.grey[padded] = grey[k];
+      for (int j = 0; j < 6; ++j) {
+        tpl.steepest[j * plane + padded] = static_cast<float>(steepest[k](j));
+      }
+    }
+  }
   return tpl;
 }
 
@@ -153,7 +176,7 @@ PatchRefineResult refinePatch(const cv::Mat& mono8, const PatchTemplate& tpl,
   PatchRefineResult result;
   result.warp = start;
   AffineWarp w = start;
-  const double n = static_cast<double>(tpl.grey.size());
+  const double n = static_cast<double>(tpl.pixels);
   PatchSums sums;
   bool converged = false;
   for (int it = 0; it < options.max_iterations && !converged; ++it) {

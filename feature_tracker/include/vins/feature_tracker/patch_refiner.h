@@ -25,14 +25,22 @@
 #include <optional>
 #include <vector>
 
+#include "vins/feature_tracker/patch_sampling.h"
+
 namespace vins::tracker {
 
 /// @brief A point's appearance where it was detected (or re-anchored).
+///
+/// The per-pixel arrays are laid out for the sampling loop (patch_sampling.h): row-major, each
+/// patch row padded with zeros to row_stride (a multiple of kPatchLanes).
 struct PatchTemplate {
-  int half_px = 0;                    ///< the patch is (2 half + 1)^2 pixels
-  std::vector<float> grey;            ///< T(x), row-major
-  /// grad T(x) dW/dp at p = 0 per pixel, with the brightness directions (1 and T) projected out
-  std::vector<Eigen::Matrix<double, 6, 1>> steepest;
+  int half_px = 0;     ///< the patch is (2 half + 1)^2 pixels
+  int row_stride = 0;  ///< padded row length
+  std::vector<float> grey;               ///< T(x), (2 half + 1) rows of row_stride
+  /// grad T(x) dW/dp at p = 0 per pixel, with the brightness directions (1 and T) projected out:
+  /// parameter j of pixel k at steepest[j * rows * row_stride + k]
+  std::vector<float> steepest;
+  int pixels = 0;       ///< (2 half + 1)^2
   double mean_t = 0.0;  ///< mean of T
   double var_t = 0.0;   ///< sum of (T - mean_t)^2
   Eigen::Matrix<double, 6, 6> hessian_inv = Eigen::Matrix<double, 6, 6>::Zero();
@@ -73,9 +81,15 @@ struct PatchRefineResult {
 
 /// @brief Builds the template of @p mono8 (CV_8UC1) centred at @p centre_px (bilinear, so a
 /// sub-pixel centre is fine). nullopt when the patch (plus a 1-pixel ring for the gradient) is
-/// not inside the image, or when it has no texture (singular Hessian).
+/// not inside the image, when it has no texture (singular Hessian), or when @p half_px is not in
+/// [1, kMaxPatchHalf].
 std::optional<PatchTemplate> makePatchTemplate(const cv::Mat& mono8, const cv::Point2f& centre_px,
                                                int half_px);
+
+/// @brief The sampling loop's input for @p tpl warped by @p w into @p mono8 (CV_8UC1); the
+/// caller makes sure the warped patch is inside the image.
+PatchSampleInput patchSampleInput(const cv::Mat& mono8, const PatchTemplate& tpl,
+                                  const AffineWarp& w);
 
 /// @brief Aligns @p tpl to @p mono8 starting from @p start (its t_px: the LK position).
 PatchRefineResult refinePatch(const cv::Mat& mono8, const PatchTemplate& tpl,
