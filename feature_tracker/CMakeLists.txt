@@ -3,6 +3,7 @@ add_library(vins_feature_tracker
   src/tracker_params.cpp
   src/tracker_steps.cpp
   src/clahe.cpp
+  src/disc_stamp.cpp
   src/shi_tomasi.cpp
   src/patch_refiner.cpp
   src/patch_sampling.cpp
@@ -27,7 +28,7 @@ endif()
 target_include_directories(vins_feature_tracker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vins_feature_tracker PUBLIC
-  vins_camera_models opencv_core opencv_imgproc opencv_imgcodecs opencv_video opencv_calib3d)
+  vins_camera_models opencv_core opencv_imgproc opencv_video opencv_calib3d)
 install(TARGETS vins_feature_tracker
   ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
   LIBRARY DESTINATION ${VINS_LIB_DESTINATION})
@@ -35,7 +36,7 @@ install(TARGETS vins_feature_tracker
 # vins_tracker_bench [--images DIR] [--passes N]: per-frame time of tracking, RANSAC and
 # detection (median, 95th percentile) on one core, every image published.
 add_executable(vins_tracker_bench bench/bench_tracker.cpp)
-target_link_libraries(vins_tracker_bench PRIVATE vins_feature_tracker)
+target_link_libraries(vins_tracker_bench PRIVATE vins_feature_tracker opencv_imgcodecs)
 target_compile_definitions(vins_tracker_bench PRIVATE
   VINS_SHARED_DATA_DIR="${VINS_SHARED_DATA_DIR}"
   VINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

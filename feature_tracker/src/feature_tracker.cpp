@@ -2,13 +2,13 @@
 
 #include <algorithm>
 #include <chrono>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
 #include "vins/common/config_reader.h"
+#include "vins/common/image_file.h"
 
 namespace vins::tracker {
 
@@ -22,10 +22,12 @@ double msSince(Clock::time_point t0) {
 
 cv::Mat loadFisheyeMask(const TrackerParams& params, const camera_models::Camera& camera) {
   if (!params.fisheye) return cv::Mat();
-  const cv::Mat raw = cv::imread(params.fisheye_mask_path, cv::IMREAD_GRAYSCALE);
+  std::string why;
+  const cv::Mat raw = common::readGrayImage(params.fisheye_mask_path, &why);
   if (raw.empty()) {
     throw ConfigError(params.config_file + ": key 'fisheye_mask': fisheye is 1 but the mask '" +
-                      params.fisheye_mask_path + "' cannot be read as an image");
+                      params.fisheye_mask_path + "' cannot be read as an image" +
+                      (why.empty() ? std::string() : " (" + why + ")"));
   }
   if (raw.cols != camera.imageWidth() || raw.rows != camera.imageHeight()) {
     throw ConfigError(params.config_file + ": key 'fisheye_mask': the mask '" +
@@ -54,6 +56,7 @@ FeatureTracker::FeatureTracker(const TrackerParams& params, camera_models::Camer
   klt_.window_px = params_.klt_window_px;
   klt_.pyramid_levels = params_.klt_pyramid_levels;
   refine_.half_px = params_.klt_window_px / 2;
+  mask_discs_ = DiscStamper(std::max(0, params_.min_dist_px), kMaskDiscShift);
 }
 
 FeatureTracker::FeatureTracker(const TrackerParams& params, camera_models::CameraPtr camera,
@@ -68,6 +71,7 @@ FeatureTracker::FeatureTracker(const TrackerParams& params, camera_models::Camer
   klt_.window_px = params_.klt_window_px;
   klt_.pyramid_levels = params_.klt_pyramid_levels;
   refine_.half_px = params_.klt_window_px / 2;
+  mask_discs_ = DiscStamper(std::max(0, params_.min_dist_px), kMaskDiscShift);
 }
 
 void FeatureTracker::reset() {
@@ -298,7 +302,7 @@ void FeatureTracker::maskAndDetect(const cv::Mat& image) {
   for (const Track& tr : tracks_) candidates.push_back({tr.id, tr.track_count, tr.uv_px});
   cv::Mat detection_mask;
   std::vector<std::size_t> kept_idx =
-      selectWithMask(candidates, mask_, size, params_.min_dist_px, &detection_mask);
+      selectWithMask(candidates, mask_, size, params_.min_dist_px, &detection_mask, &mask_discs_);
   timings_.mask_rejected = static_cast<int>(tracks_.size() - kept_idx.size());
   std::sort(kept_idx.begin(), kept_idx.end());  // back to id order (tracks_ is sorted by id)
   std::vector<Track> kept;

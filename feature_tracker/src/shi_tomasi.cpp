@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -10,6 +11,9 @@
 namespace vins::tracker {
 
 namespace {
+
+/// Candidates sorted at the first look; later looks sort as many again as are sorted.
+constexpr std::size_t kFirstSortedChunk = 256;
 
 struct Candidate {
   float score;
@@ -118,6 +122,45 @@ void minEigenScore(const cv::Mat& mono8, const cv::Rect& out_rect, cv::Mat* out,
   }
 }
 
+/// True when a pixel of @p mask (CV_8UC1) in @p r is non-zero (stops at the first one).
+bool anyNonZero(const cv::Mat& mask, const cv::Rect& r) {
+  for (int y = r.y; y < r.y + r.height; ++y) {
+    const unsigned char* row = mask.ptr<unsigned char>(y) + r.x;
+    unsigned char any = 0;
+    for (int x = 0; x < r.width; ++x) any |= row[x];
+    if (any != 0) return true;
+  }
+  return false;
+}
+
+/// The largest score of @p score (CV_32F) in @p r at pixels where @p mask (CV_8UC1, or empty:
+/// everywhere) is non-zero; -inf when there is none. Eight running maxima, so that the compiler
+/// vectorizes the loop (a single one is a serial chain it must keep in order).
+double maxWhereUsable(const cv::Mat& score, const cv::Mat& mask, const cv::Rect& r) {
+  constexpr int kLanes = 8;
+  constexpr float kNone = -std::numeric_limits<float>::infinity();
+  float lanes[kLanes];
+  for (float& l : lanes) l = kNone;
+  for (int y = r.y; y < r.y + r.height; ++y) {
+    const float* s = score.ptr<float>(y) + r.x;
+    const unsigned char* m = mask.empty() ? nullptr : mask.ptr<unsigned char>(y) + r.x;
+    int x = 0;
+    for (; x + kLanes <= r.width; x += kLanes) {
+      for (int l = 0; l < kLanes; ++l) {
+        const float v = (m == nullptr || m[x + l] != 0) ? s[x + l] : kNone;
+        lanes[l] = v > lanes[l] ? v : lanes[l];
+      }
+    }
+    for (; x < r.width; ++x) {
+      const float v = (m == nullptr || m[x] != 0) ? s[x] : kNone;
+      lanes[0] = v > lanes[0] ? v : lanes[0];
+    }
+  }
+  float best = kNone;
+  for (const float l : lanes) best = l > best ? l : best;
+  return best;
+}
+
 cv::Rect grown(const cv::Rect& r, int by, const cv::Size& size) {
   const int x0 = std::max(0, r.x - by);
   const int y0 = std::max(0, r.y - by);
@@ -162,7 +205,7 @@ std::vector<cv::Point2f> ShiTomasiDetector::detect(const cv::Mat& mono8, const c
       const cv::Rect r(tx * tile, ty * tile, std::min(tile, cols - tx * tile),
                        std::min(tile, rows - ty * tile));
       tile_usable_[static_cast<std::size_t>(ty) * tiles_x + tx] =
-          (mask.empty() || cv::countNonZero(mask(r)) > 0) ? 1 : 0;
+          (mask.empty() || anyNonZero(mask, r)) ? 1 : 0;
     }
   }
 
@@ -195,20 +238,10 @@ std::vector<cv::Point2f> ShiTomasiDetector::detect(const cv::Mat& mono8, const c
   std::int64_t scored_px = 0;
   for (const cv::Rect& inner : runs) {
     const cv::Rect needed = grown(inner, 1, size);  // the 3x3 maximum test reads 1 px around
-    if (needed.size() == size) {
-      minEigenScore(mono8, needed, &score_, &scratch_);
-    } else {
-      minEigenScore(mono8, needed, &run_score_, &scratch_);
-      run_score_.copyTo(score_(needed));
-    }
+    cv::Mat view = score_(needed);  // of the size and type minEigenScore creates: written in place
+    minEigenScore(mono8, needed, &view, &scratch_);
     scored_px += needed.area();
-    double run_best = 0.0;
-    if (mask.empty()) {
-      cv::minMaxLoc(score_(inner), nullptr, &run_best);
-    } else {
-      cv::minMaxLoc(score_(inner), nullptr, &run_best, nullptr, nullptr, mask(inner));
-    }
-    best = std::max(best, run_best);
+    best = std::max(best, maxWhereUsable(score_, mask, inner));
   }
   scored_fraction_ = static_cast<double>(scored_px) / (static_cast<double>(cols) * rows);
   std::vector<cv::Point2f> corners;
@@ -240,26 +273,52 @@ std::vector<cv::Point2f> ShiTomasiDetector::detect(const cv::Mat& mono8, const c
             (v >= mid[i - 1]) & (v >= mid[i + 1]) & (v >= down[i - 1]) & (v >= down[i]) &
             (v >= down[i + 1]));
       }
-      const unsigned char* m = mask.empty() ? nullptr : mask.ptr<unsigned char>(y) + x0;
-      for (int i = 0; i < n; ++i) {
-        if (peak[i] != 0 && (m == nullptr || m[i] != 0)) {
-          candidates.push_back({mid[i], y * cols + x0 + i});
+      if (!mask.empty()) {
+        const unsigned char* m = mask.ptr<unsigned char>(y) + x0;
+        for (int i = 0; i < n; ++i) peak[i] &= static_cast<unsigned char>(m[i] != 0);
+      }
+      // Eight flags at a time: most words hold no peak.
+      int i = 0;
+      for (; i + 8 <= n; i += 8) {
+        std::uint64_t word;
+        std::memcpy(&word, peak + i, sizeof(word));
+        if (word == 0) continue;
+        for (int k = i; k < i + 8; ++k) {
+          if (peak[k] != 0) candidates.push_back({mid[k], y * cols + x0 + k});
         }
+      }
+      for (; i < n; ++i) {
+        if (peak[i] != 0) candidates.push_back({mid[i], y * cols + x0 + i});
       }
     }
   }
-  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+  // Strongest first (ties: the later pixel first), sorted only as far as visited: usually a few
+  // dozen of several thousand candidates are looked at. Chunks are taken from what is left with
+  // std::partial_sort, so the visiting order is the full sort's.
+  const auto stronger = [](const Candidate& a, const Candidate& b) {
     if (a.score != b.score) return a.score > b.score;
     return a.index > b.index;
-  });
+  };
+  std::size_t sorted_end = 0;
+  const auto candidate = [&](std::size_t i) -> const Candidate& {
+    if (i >= sorted_end) {
+      const std::size_t chunk = std::max<std::size_t>(kFirstSortedChunk, sorted_end);
+      const std::size_t end = std::min(candidates.size(), sorted_end + chunk);
+      std::partial_sort(candidates.begin() + static_cast<std::ptrdiff_t>(sorted_end),
+                        candidates.begin() + static_cast<std::ptrdiff_t>(end), candidates.end(),
+                        stronger);
+      sorted_end = end;
+    }
+    return candidates[i];
+  };
 
   // 4. Strongest first, at least min_dist from every corner taken (checked in the 3x3 cells of
   // a grid of min_dist cells around the candidate, as OpenCV does).
   const std::size_t limit =
       max_corners > 0 ? static_cast<std::size_t>(max_corners) : candidates.size();
   if (min_dist_px < 1.0) {
-    for (const Candidate& c : candidates) {
-      if (corners.size() == limit) break;
+    for (std::size_t i = 0; i < candidates.size() && corners.size() < limit; ++i) {
+      const Candidate& c = candidate(i);
       corners.emplace_back(static_cast<float>(c.index % cols), static_cast<float>(c.index / cols));
     }
     return corners;
@@ -269,7 +328,8 @@ std::vector<cv::Point2f> ShiTomasiDetector::detect(const cv::Mat& mono8, const c
   const int grid_h = (rows + cell - 1) / cell;
   std::vector<std::vector<cv::Point2f>> grid(static_cast<std::size_t>(grid_w) * grid_h);
   const double min_dist_sq = min_dist_px * min_dist_px;
-  for (const Candidate& c : candidates) {
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    const Candidate& c = candidate(i);
     const int x = c.index % cols;
     const int y = c.index / cols;
     const int cx = x / cell;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
@@ -94,7 +95,8 @@ std::vector<std::uint8_t> fundamentalInliers(const std::vector<cv::Point2f>& a_p
 
 std::vector<std::size_t> selectWithMask(const std::vector<MaskCandidate>& candidates,
                                         const cv::Mat& base_mask, cv::Size image_size,
-                                        int min_dist_px, cv::Mat* detection_mask) {
+                                        int min_dist_px, cv::Mat* detection_mask,
+                                        DiscStamper* stamper) {
   std::vector<std::size_t> order(candidates.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
@@ -136,12 +138,15 @@ std::vector<std::size_t> selectWithMask(const std::vector<MaskCandidate>& candid
       *detection_mask = base_mask.clone();
     }
     if (min_dist_px > 0) {
-      constexpr int kShift = 4;  // sub-pixel centres: 1/16 px
-      constexpr double kScale = 1 << kShift;
+      constexpr double kScale = 1 << kMaskDiscShift;  // sub-pixel centres: 1/16 px
+      std::optional<DiscStamper> local;
+      if (stamper == nullptr || stamper->radiusPx() != min_dist_px ||
+          stamper->shift() != kMaskDiscShift) {
+        stamper = &local.emplace(min_dist_px, kMaskDiscShift);
+      }
       for (std::size_t k : kept) {
         const cv::Point2f& p = candidates[k].uv_px;
-        cv::circle(*detection_mask, cv::Point(cvRound(p.x * kScale), cvRound(p.y * kScale)),
-                   min_dist_px << kShift, cv::Scalar(0), cv::FILLED, cv::LINE_8, kShift);
+        stamper->stamp(detection_mask, cv::Point(cvRound(p.x * kScale), cvRound(p.y * kScale)));
       }
     }
   }

@@ -8,6 +8,7 @@ if(VINS_BUILD_CORE_TESTS)
       test_clahe.cpp
       test_patch_refiner.cpp
       test_patch_sampling.cpp
+      test_disc_stamp.cpp
       test_tracker.cpp
       test_rendered_sequence.cpp
       test_euroc.cpp

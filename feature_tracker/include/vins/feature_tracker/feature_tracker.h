@@ -131,6 +131,7 @@ class FeatureTracker {
   PublishGate gate_;
   ShiTomasiDetector detector_;
   Clahe clahe_{kClaheClipLimit, kClaheTiles, kClaheTiles};
+  DiscStamper mask_discs_{0, kMaskDiscShift};  ///< radius min_dist_px (set by the constructors)
 
   std::vector<Track> tracks_;  ///< sorted by id
   std::vector<cv::Mat> prev_pyramid_;

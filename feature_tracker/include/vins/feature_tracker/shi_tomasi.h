@@ -50,7 +50,6 @@ class ShiTomasiDetector {
  private:
   ShiTomasiOptions options_;
   cv::Mat score_;  ///< CV_32F, image size; valid only where the last call scored
-  cv::Mat run_score_;
   std::vector<std::int32_t> scratch_;
   std::vector<unsigned char> tile_usable_;
   std::vector<unsigned char> peak_row_;

@@ -11,6 +11,7 @@
 
 #include "vins/camera_models/camera.h"
 #include "vins/feature_tracker/clahe.h"
+#include "vins/feature_tracker/disc_stamp.h"
 #include "vins/feature_tracker/shi_tomasi.h"
 
 namespace vins::tracker {
@@ -80,10 +81,16 @@ struct MaskCandidate {
 ///
 /// Returns the indices (into @p candidates) of the kept ones, in the visiting order. When
 /// @p detection_mask is given it receives the free area for new corners: @p base_mask (or all
-/// 255) with a filled disc of radius @p min_dist_px set to 0 around every kept candidate.
+/// 255) with a filled disc of radius @p min_dist_px set to 0 around every kept candidate (the
+/// pixels of cv::circle with the centre in 1/16 px, kMaskDiscShift), drawn by @p stamper when
+/// given (it keeps its disc shapes between calls; its radius must be min_dist_px).
 std::vector<std::size_t> selectWithMask(const std::vector<MaskCandidate>& candidates,
                                         const cv::Mat& base_mask, cv::Size image_size,
-                                        int min_dist_px, cv::Mat* detection_mask);
+                                        int min_dist_px, cv::Mat* detection_mask,
+                                        DiscStamper* stamper = nullptr);
+
+/// Fraction bits of the mask discs' centres (cv::circle's shift).
+constexpr int kMaskDiscShift = 4;
 
 /// @brief Shi-Tomasi detection (cv::goodFeaturesToTrack's corners: quality 0.01, block 3, min
 /// eigenvalue; see shi_tomasi.h) of at most @p max_corners corners inside @p mask (may be empty),
