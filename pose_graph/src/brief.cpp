@@ -96,20 +96,71 @@ bool BriefExtractor::inBounds(const cv::Point2f& px, int width, int height) {
          y < height - kBriefMaxOffsetPx;
 }
 
+namespace {
+
+/// The pattern's two pixels per test as offsets from the centre in a row step of @p step bytes.
+struct PatternOffsets {
+  std::array<std::ptrdiff_t, kBriefBits> a;
+  std::array<std::ptrdiff_t, kBriefBits> b;
+};
+
+PatternOffsets patternOffsets(std::size_t step) {
+  const auto& pattern = briefPattern();
+  const auto row = static_cast<std::ptrdiff_t>(step);
+  PatternOffsets o;
+  for (int i = 0; i < kBriefBits; ++i) {
+    o.a[static_cast<std::size_t>(i)] = pattern[static_cast<std::size_t>(i)].ay * row +
+                                       pattern[static_cast<std::size_t>(i)].ax;
+    o.b[static_cast<std::size_t>(i)] = pattern[static_cast<std::size_t>(i)].by * row +
+                                       pattern[static_cast<std::size_t>(i)].bx;
+  }
+  return o;
+}
+
+/// Test i sets bit i % 64 of word i / 64 when the smoothed grey at its first pixel is below the
+/// one at its second; branch-free, one word at a time.
+BriefDescriptor describeAt(const uint8_t* centre, const PatternOffsets& o) {
+  BriefDescriptor d{0, 0, 0, 0};
+  for (int w = 0; w < 4; ++w) {
+    uint64_t bits = 0;
+    for (int k = 0; k < 64; ++k) {
+      const std::size_t i = static_cast<std::size_t>(w * 64 + k);
+      bits |= static_cast<uint64_t>(centre[o.a[i]] < centre[o.b[i]]) << k;
+    }
+    d[static_cast<std::size_t>(w)] = bits;
+  }
+  return d;
+}
+
+const uint8_t* centreOf(const cv::Mat& smoothed, const cv::Point2f& px) {
+  const int x = static_cast<int>(std::lround(px.x));
+  const int y = static_cast<int>(std::lround(px.y));
+  return smoothed.ptr<uint8_t>(y) + x;
+}
+
+}  // namespace
+
 bool BriefExtractor::describe(const cv::Mat& smoothed, const cv::Point2f& px,
                               BriefDescriptor* out) const {
   if (!inBounds(px, smoothed.cols, smoothed.rows)) return false;
-  const int x = static_cast<int>(std::lround(px.x)), y = static_cast<int>(std::lround(px.y));
-  const auto& pattern = briefPattern();
-  BriefDescriptor d{0, 0, 0, 0};
-  for (int i = 0; i < kBriefBits; ++i) {
-    const BriefTest& t = pattern[i];
-    const uint8_t a = smoothed.at<uint8_t>(y + t.ay, x + t.ax);
-    const uint8_t b = smoothed.at<uint8_t>(y + t.by, x + t.bx);
-    if (a < b) d[i >> 6] |= (uint64_t{1} << (i & 63));
-  }
-  *out = d;
+  *out = describeAt(centreOf(smoothed, px), patternOffsets(smoothed.step[0]));
   return true;
+}
+
+std::size_t BriefExtractor::describeAll(const cv::Mat& smoothed, const std::vector<cv::Point2f>& px,
+                                        std::vector<BriefDescriptor>* out,
+                                        std::vector<uint8_t>* described) const {
+  out->assign(px.size(), BriefDescriptor{0, 0, 0, 0});
+  described->assign(px.size(), 0);
+  const PatternOffsets offsets = patternOffsets(smoothed.step[0]);
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    if (!inBounds(px[i], smoothed.cols, smoothed.rows)) continue;
+    (*out)[i] = describeAt(centreOf(smoothed, px[i]), offsets);
+    (*described)[i] = 1;
+    ++n;
+  }
+  return n;
 }
 
 std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParams& params,

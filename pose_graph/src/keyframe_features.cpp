@@ -35,22 +35,24 @@ KeyframeFeatures extractKeyframeFeatures(const cv::Mat& image,
   f.window_px.reserve(window_px.size());
   f.window_ids.reserve(window_px.size());
   f.window_descriptors.reserve(window_px.size());
+  std::vector<BriefDescriptor> descriptors;
+  std::vector<uint8_t> described;
+  extractor.describeAll(smoothed, window_px, &descriptors, &described);
   for (size_t i = 0; i < window_px.size(); ++i) {
-    BriefDescriptor d;
-    if (!extractor.describe(smoothed, window_px[i], &d)) continue;
+    if (described[i] == 0) continue;
     f.window_px.push_back(window_px[i]);
     f.window_ids.push_back(static_cast<int>(i));
-    f.window_descriptors.push_back(d);
+    f.window_descriptors.push_back(descriptors[i]);
   }
   // FAST runs on the raw image (as the original); only the tests see the smoothed one.
   const std::vector<cv::Point2f> corners = detectFastCorners(image, params.fast, fast_hint);
   f.fast_px.reserve(corners.size());
   f.fast_descriptors.reserve(corners.size());
-  for (const cv::Point2f& c : corners) {
-    BriefDescriptor d;
-    if (!extractor.describe(smoothed, c, &d)) continue;  // never: detectFastCorners checks bounds
-    f.fast_px.push_back(c);
-    f.fast_descriptors.push_back(d);
+  extractor.describeAll(smoothed, corners, &descriptors, &described);
+  for (size_t i = 0; i < corners.size(); ++i) {
+    if (described[i] == 0) continue;  // never: detectFastCorners checks bounds
+    f.fast_px.push_back(corners[i]);
+    f.fast_descriptors.push_back(descriptors[i]);
   }
   return f;
 }

@@ -359,26 +359,45 @@ Vocabulary Vocabulary::load(const std::string& path) {
   return voc;
 }
 
-WordId Vocabulary::transform(const BriefDescriptor& d, int level, NodeId* node_at_level) const {
-  if (nodes_.empty()) throw std::logic_error("Vocabulary::transform: empty vocabulary");
+namespace {
+
+/// The descent of Vocabulary::transform: at each node the child nearest in Hamming distance (the
+/// first of equals). Compiled twice (target_clones), once with the POPCNT instruction, which the
+/// x86-64 baseline lacks (its popcount is a dozen shifts and masks per word); the processor's
+/// loader picks the version, both give the same words.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("popcnt", "default")))
+#endif
+NodeId descend(const Vocabulary::Node* nodes, const BriefDescriptor& d, int level,
+                           NodeId* node_at_level) {
   NodeId id = 0;
-  if (node_at_level != nullptr && level <= 0) *node_at_level = 0;
-  while (nodes_[id].num_children > 0) {
-    const Node& n = nodes_[id];
+  while (nodes[id].num_children > 0) {
+    const Vocabulary::Node& n = nodes[id];
     NodeId best = n.first_child;
     int best_dist = kBriefBits + 1;
     for (NodeId c = n.first_child; c < n.first_child + n.num_children; ++c) {
-      const int dist = hammingDistance(nodes_[c].descriptor, d);
+      const BriefDescriptor& e = nodes[c].descriptor;
+      const int dist = __builtin_popcountll(e[0] ^ d[0]) + __builtin_popcountll(e[1] ^ d[1]) +
+                       __builtin_popcountll(e[2] ^ d[2]) + __builtin_popcountll(e[3] ^ d[3]);
       if (dist < best_dist) {
         best_dist = dist;
         best = c;
       }
     }
     id = best;
-    if (node_at_level != nullptr && static_cast<int>(nodes_[id].depth) == level) {
+    if (node_at_level != nullptr && static_cast<int>(nodes[id].depth) == level) {
       *node_at_level = id;
     }
   }
+  return id;
+}
+
+}  // namespace
+
+WordId Vocabulary::transform(const BriefDescriptor& d, int level, NodeId* node_at_level) const {
+  if (nodes_.empty()) throw std::logic_error("Vocabulary::transform: empty vocabulary");
+  if (node_at_level != nullptr && level <= 0) *node_at_level = 0;
+  const NodeId id = descend(nodes_.data(), d, level, node_at_level);
   if (node_at_level != nullptr && static_cast<int>(nodes_[id].depth) < level) *node_at_level = id;
   return nodes_[id].word;
 }

@@ -152,6 +152,53 @@ TEST(Brief, BorderPointsAreDropped) {
   EXPECT_EQ(f.allDescriptors().size(), 502u);
 }
 
+/// The descriptor by its definition: bit i set when the smoothed grey at test i's first pixel
+/// (around the nearest pixel) is below the one at its second.
+BriefDescriptor describedByDefinition(const cv::Mat& smoothed, const cv::Point2f& px) {
+  const int x = static_cast<int>(std::lround(px.x)), y = static_cast<int>(std::lround(px.y));
+  BriefDescriptor d{0, 0, 0, 0};
+  for (int i = 0; i < kBriefBits; ++i) {
+    const BriefTest& t = briefPattern()[static_cast<std::size_t>(i)];
+    if (smoothed.at<uint8_t>(y + t.ay, x + t.ax) < smoothed.at<uint8_t>(y + t.by, x + t.bx)) {
+      d[static_cast<std::size_t>(i / 64)] |= uint64_t{1} << (i % 64);
+    }
+  }
+  return d;
+}
+
+TEST(Brief, DescribeAndDescribeAllFollowTheDefinition) {
+  // On the image and on a view into a wider copy (a row step that is not the width).
+  const cv::Mat& img = renderedImage();
+  cv::Mat wide(img.rows, img.cols + 40, CV_8UC1, cv::Scalar(0));
+  img.copyTo(wide(cv::Rect(17, 0, img.cols, img.rows)));
+  const BriefExtractor extractor;
+  for (const cv::Mat& im : {img, cv::Mat(wide(cv::Rect(17, 0, img.cols, img.rows)))}) {
+    const cv::Mat smoothed = extractor.smooth(im);
+    std::vector<cv::Point2f> px;
+    for (float y = 3.0f; y < im.rows; y += 37.3f) {
+      for (float x = 1.0f; x < im.cols; x += 41.7f) px.emplace_back(x, y);
+    }
+    std::vector<BriefDescriptor> all;
+    std::vector<uint8_t> described;
+    const std::size_t n = extractor.describeAll(smoothed, px, &all, &described);
+    ASSERT_EQ(all.size(), px.size());
+    std::size_t inside = 0;
+    for (std::size_t i = 0; i < px.size(); ++i) {
+      const bool in = BriefExtractor::inBounds(px[i], im.cols, im.rows);
+      ASSERT_EQ(described[i] != 0, in) << px[i];
+      BriefDescriptor one{1, 1, 1, 1};
+      ASSERT_EQ(extractor.describe(smoothed, px[i], &one), in);
+      if (!in) continue;
+      ++inside;
+      const BriefDescriptor expected = describedByDefinition(smoothed, px[i]);
+      EXPECT_EQ(all[i], expected) << px[i];
+      EXPECT_EQ(one, expected) << px[i];
+    }
+    EXPECT_EQ(n, inside);
+    EXPECT_GT(inside, 100u);
+  }
+}
+
 TEST(Brief, FastKeepsTheStrongestInBounds) {
   const cv::Mat& img = renderedImage();
   const std::vector<cv::Point2f> all = detectFastCorners(img, FastParams{20, 0});

@@ -83,6 +83,11 @@ class BriefExtractor {
   /// @brief Describes @p px on the smoothed image; false (and @p out untouched) when the point is
   /// out of bounds (see inBounds()).
   bool describe(const cv::Mat& smoothed, const cv::Point2f& px, BriefDescriptor* out) const;
+  /// @brief describe() for every point of @p px: (*out)[i] is its descriptor when
+  /// (*described)[i] is 1 (0: out of bounds, descriptor all zero). Returns how many were
+  /// described. The pattern's offsets are computed once for all of them.
+  std::size_t describeAll(const cv::Mat& smoothed, const std::vector<cv::Point2f>& px,
+                          std::vector<BriefDescriptor>* out, std::vector<uint8_t>* described) const;
 
   const BriefParams& params() const { return params_; }
 
