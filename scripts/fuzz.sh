@@ -29,7 +29,7 @@ flags="-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=all"
 flags+=" -fno-omit-frame-pointer -gline-tables-only -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
 mkdir -p "$build"
 cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER=clang++ \
-  -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS="$flags" \
+  -DCMAKE_BUILD_TYPE=Release -DVINS_USE_TCMALLOC=OFF -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DVINS_BUILD_TESTS=ON -DVINS_BUILD_CORE_TESTS=OFF -DVINS_BUILD_FUZZERS=ON >"$build/cmake.log" 2>&1 \

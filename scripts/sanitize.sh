@@ -21,7 +21,7 @@ flags+=" -Wno-maybe-uninitialized"
 flags+=" -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
 
 cmake -S "$root" -B "$build" -DVINS_BUILD_ROS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DVINS_WERROR=ON -DCMAKE_CXX_FLAGS="$flags" \
+  -DVINS_WERROR=ON -DVINS_USE_TCMALLOC=OFF -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined"
 cmake --build "$build" -j"$jobs"
