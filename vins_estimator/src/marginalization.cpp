@@ -182,14 +182,17 @@ void MarginalizationInfo::preMarginalize() {
     x0_[block] = Eigen::Map<const Eigen::VectorXd>(block, size);
   }
   const PoseManifold manifold;
+  // The ambient Jacobians' buffers, reused from one residual block to the next.
+  std::vector<RowMajorMatrix> ambient;
+  std::vector<double*> jacobian_ptrs;
   for (size_t b = 0; b < blocks_.size(); ++b) {
     const ResidualBlockInfo& info = blocks_[b];
     const std::vector<int32_t>& sizes = info.cost_function->parameter_block_sizes();
     const int num_residuals = info.cost_function->num_residuals();
     Evaluated e;
     e.residual.resize(num_residuals);
-    std::vector<RowMajorMatrix> ambient(sizes.size());
-    std::vector<double*> jacobian_ptrs(sizes.size());
+    if (ambient.size() < sizes.size()) ambient.resize(sizes.size());
+    jacobian_ptrs.resize(sizes.size());
     for (size_t k = 0; k < sizes.size(); ++k) {
       ambient[k].resize(num_residuals, sizes[k]);
       jacobian_ptrs[k] = ambient[k].data();
@@ -274,15 +277,20 @@ MarginalizationPrior MarginalizationInfo::marginalize() const {
   // H = sum J^T J, b = -sum J^T r (eq. 43); the upper triangle is accumulated, then mirrored.
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(total, total);
   Eigen::VectorXd b = Eigen::VectorXd::Zero(total);
+  std::vector<int> block_offset;  // of the residual block's parameter blocks, looked up once
   for (size_t i = 0; i < blocks_.size(); ++i) {
     const ResidualBlockInfo& info = blocks_[i];
     const Evaluated& e = evaluated_[i];
+    block_offset.resize(info.parameter_blocks.size());
+    for (size_t k = 0; k < info.parameter_blocks.size(); ++k) {
+      block_offset[k] = offset.at(info.parameter_blocks[k]);
+    }
     for (size_t k = 0; k < info.parameter_blocks.size(); ++k) {
       const Eigen::MatrixXd& Jk = e.tangent_jacobians[k];
-      const int ok = offset.at(info.parameter_blocks[k]);
+      const int ok = block_offset[k];
       b.segment(ok, Jk.cols()).noalias() -= Jk.transpose() * e.residual;
       for (size_t l = 0; l < info.parameter_blocks.size(); ++l) {
-        const int ol = offset.at(info.parameter_blocks[l]);
+        const int ol = block_offset[l];
         if (ol < ok) continue;
         const Eigen::MatrixXd& Jl = e.tangent_jacobians[l];
         H.block(ok, ol, Jk.cols(), Jl.cols()).noalias() += Jk.transpose() * Jl;

@@ -237,6 +237,7 @@ void Estimator::optimize() {
                              para_pose_[j].data(), para_speed_bias_[j].data());
   }
   ceres::HuberLoss loss(options_.visual_loss_scale);
+  std::vector<std::shared_ptr<const ceres::CostFunction>> oldest_visual;
   std::size_t k = 0;
   for (const FeatureTrack& t : features_.tracks()) {
     if (!features_.isUsable(t)) continue;
@@ -246,6 +247,7 @@ void Estimator::optimize() {
     for (std::size_t j = 1; j < t.observations.size(); ++j) {
       auto factor = visualFactor(t, j);
       keep.push_back(factor);
+      if (i == 0) oldest_visual.push_back(factor);
       auto* cost = const_cast<ceres::CostFunction*>(factor.get());
       if (useTimedFactor()) {
         problem.AddResidualBlock(cost, &loss, para_pose_[i].data(), para_pose_[i + j].data(),
@@ -327,7 +329,7 @@ void Estimator::optimize() {
   }
 
   const auto tm = std::chrono::steady_clock::now();
-  marginalize();
+  marginalize(oldest_visual);
   timings_.marginalization_ms = msSince(tm);
 }
 
@@ -409,7 +411,8 @@ bool Estimator::solvedPoseCovariance(ceres::Problem* problem,
   return cov->allFinite();
 }
 
-void Estimator::marginalize() {
+void Estimator::marginalize(
+    const std::vector<std::shared_ptr<const ceres::CostFunction>>& oldest_visual) {
   toParameterBlocks();  // the re-anchored values are the linearization point
   const std::size_t n = static_cast<std::size_t>(window_size_);
   std::unordered_map<const double*, double*> shift;
@@ -434,6 +437,7 @@ void Estimator::marginalize() {
     }
     auto loss = std::make_shared<ceres::HuberLoss>(options_.visual_loss_scale);
     std::size_t k = 0;
+    std::size_t shared = 0;  // the solve's factors, met here in the same order
     for (const FeatureTrack& t : features_.tracks()) {
       if (!features_.isUsable(t)) continue;
       double* inv_depth = &para_inv_depth_[k++];
@@ -442,7 +446,9 @@ void Estimator::marginalize() {
         std::vector<double*> blocks = {para_pose_[0].data(), para_pose_[j].data(),
                                        para_ex_pose_.data(), inv_depth};
         if (useTimedFactor()) blocks.push_back(para_td_.data());
-        info.addResidualBlock(visualFactor(t, j), loss, blocks, {0, 3});
+        info.addResidualBlock(
+            shared < oldest_visual.size() ? oldest_visual[shared++] : visualFactor(t, j), loss,
+            blocks, {0, 3});
       }
     }
     if (info.numResidualBlocks() == 0) {

@@ -318,7 +318,9 @@ class Estimator {
   /// Newest pose covariance in the solver's frame, tangent order [dp, dtheta_body] (see
   /// PoseCovariance); false if the Hessian is singular.
   bool solvedPoseCovariance(ceres::Problem* problem, Eigen::Matrix<double, 6, 6>* cov) const;
-  void marginalize();
+  /// @p oldest_visual: the solve's visual factors of the features anchored in the oldest frame,
+  /// in track order (the marginalization of that frame reuses them).
+  void marginalize(const std::vector<std::shared_ptr<const ceres::CostFunction>>& oldest_visual);
   /// Visual factor of observation @p j of @p track (first observation i = start frame).
   std::shared_ptr<const ceres::CostFunction> visualFactor(const FeatureTrack& track,
                                                           std::size_t j) const;
