@@ -40,8 +40,18 @@ void robustify(const ceres::LossFunction& loss, Eigen::VectorXd* r,
     residual_scaling = sqrt_rho1 / (1.0 - alpha);
     alpha_sq_norm = alpha / s;
   }
+  // J <- sqrt_rho1 (J - (alpha_sq_norm r) (r^T J)), column by column in place: the products and
+  // their rounding of the one-expression Eigen form, without its temporaries (this runs for
+  // every visual term of the marginalized frame).
+  const Eigen::VectorXd scaled_r = alpha_sq_norm * (*r);
   for (Eigen::MatrixXd& J : *jacobians) {
-    J = sqrt_rho1 * (J - alpha_sq_norm * (*r) * (r->transpose() * J));
+    for (Eigen::Index c = 0; c < J.cols(); ++c) {
+      double dot = 0.0;
+      for (Eigen::Index i = 0; i < J.rows(); ++i) dot += (*r)[i] * J(i, c);
+      for (Eigen::Index i = 0; i < J.rows(); ++i) {
+        J(i, c) = sqrt_rho1 * (J(i, c) - scaled_r[i] * dot);
+      }
+    }
   }
   *r *= residual_scaling;
 }
