@@ -36,7 +36,8 @@ const std::vector<DiscStamper::Run>& DiscStamper::runsFor(int fx, int fy) {
       }
       const int start = x;
       while (x < side && row[x] == 0) ++x;
-      runs.push_back({static_cast<std::int16_t>(y - margin), static_cast<std::int16_t>(start - margin),
+      runs.push_back({static_cast<std::int16_t>(y - margin),
+                      static_cast<std::int16_t>(start - margin),
                       static_cast<std::int16_t>(x - margin)});
     }
   }

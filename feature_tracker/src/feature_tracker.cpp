@@ -39,6 +39,13 @@ cv::Mat loadFisheyeMask(const TrackerParams& params, const camera_models::Camera
   return raw;
 }
 
+/// The fisheye mask of @p params for @p camera, as read (empty without fisheye); throws on a null
+/// camera first, as the constructors do.
+cv::Mat fisheyeMaskFor(const TrackerParams& params, const camera_models::CameraPtr& camera) {
+  if (!camera) throw std::invalid_argument("FeatureTracker: null camera");
+  return loadFisheyeMask(params, *camera);
+}
+
 /// Binarizes a mask (JPEG masks are not exactly 0/255): > 127 is usable.
 cv::Mat binarizeMask(const cv::Mat& mask) {
   if (mask.empty()) return mask;
@@ -50,14 +57,7 @@ cv::Mat binarizeMask(const cv::Mat& mask) {
 }  // namespace
 
 FeatureTracker::FeatureTracker(const TrackerParams& params, camera_models::CameraPtr camera)
-    : params_(params), camera_(std::move(camera)), gate_(params.freq_hz) {
-  if (!camera_) throw std::invalid_argument("FeatureTracker: null camera");
-  mask_ = binarizeMask(loadFisheyeMask(params_, *camera_));
-  klt_.window_px = params_.klt_window_px;
-  klt_.pyramid_levels = params_.klt_pyramid_levels;
-  refine_.half_px = params_.klt_window_px / 2;
-  mask_discs_ = DiscStamper(std::max(0, params_.min_dist_px), kMaskDiscShift);
-}
+    : FeatureTracker(params, camera, fisheyeMaskFor(params, camera)) {}
 
 FeatureTracker::FeatureTracker(const TrackerParams& params, camera_models::CameraPtr camera,
                                const cv::Mat& mask)

@@ -27,7 +27,7 @@ void samplePatch(const PatchSampleInput& in, PatchSampleSums* out) {
   if (patchSamplingHasAvx2()) {
     samplePatchAvx2(in, out);
   } else {
-    samplePatchKernel(in, out);
+    samplePatchPortable(in, out);
   }
 }
 

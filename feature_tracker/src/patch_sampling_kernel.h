@@ -104,8 +104,9 @@ constexpr int kRowsPerFlush = 3;
 
 /// Lane-wise in float: the positions along a patch row, their bilinear weights and the products;
 /// each lane's sums are moved to double lanes every kRowsPerFlush rows (9 terms per lane for the
-/// default 21x21 patch), so a sum's rounding stays near 1e-6 of its terms' magnitude. A position is exact to 6e-5 px at
-/// 750 px. The padding lanes of a row sample its last pixel and are weighted 0.
+/// default 21x21 patch), so a sum's rounding stays near 1e-6 of its terms' magnitude. A position
+/// is exact to 6e-5 px at 750 px. The padding lanes of a row sample its last pixel and are
+/// weighted 0.
 inline void samplePatchKernel(const PatchSampleInput& in, PatchSampleSums* out) {
   const int half = in.half_px;
   const int side = 2 * half + 1;

@@ -364,12 +364,14 @@ namespace {
 /// The descent of Vocabulary::transform: at each node the child nearest in Hamming distance (the
 /// first of equals). Compiled twice (target_clones), once with the POPCNT instruction, which the
 /// x86-64 baseline lacks (its popcount is a dozen shifts and masks per word); the processor's
-/// loader picks the version, both give the same words.
+/// loader picks the version, both give the same words. The distance is hammingDistance()'s,
+/// written with the builtin: that inline function picks its popcount by __POPCNT__, which a
+/// function-level target does not define.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("popcnt", "default")))
 #endif
 NodeId descend(const Vocabulary::Node* nodes, const BriefDescriptor& d, int level,
-                           NodeId* node_at_level) {
+               NodeId* node_at_level) {
   NodeId id = 0;
   while (nodes[id].num_children > 0) {
     const Vocabulary::Node& n = nodes[id];

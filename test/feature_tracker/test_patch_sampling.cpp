@@ -127,14 +127,16 @@ TEST(PatchSampling, AtTheImageBordersAndWithAWideRowStep) {
   const cv::Mat view = parent(cv::Rect(20, 0, 160, 120));
   ASSERT_GT(view.step[0], static_cast<std::size_t>(view.cols));
   for (const cv::Mat* im : {&continuous, &view}) {
-    const std::optional<vt::PatchTemplate> tpl = vt::makePatchTemplate(*im, cv::Point2f(80, 60), 10);
+    const std::optional<vt::PatchTemplate> tpl =
+        vt::makePatchTemplate(*im, cv::Point2f(80, 60), 10);
     ASSERT_TRUE(tpl.has_value());
-    const double lo = 10.0;                  // the patch's left/top edge at 0
+    const double lo = 10.0;                          // the patch's left/top edge at 0
     const double hi_x = im->cols - 1 - 10.0 - 1e-3;  // its right edge just inside cols - 1
     const double hi_y = im->rows - 1 - 10.0 - 1e-3;
-    std::vector<Warp> warps = {{{1, 0, 0, 1}, {lo, lo}},     {{1, 0, 0, 1}, {hi_x, lo}},
-                               {{1, 0, 0, 1}, {lo, hi_y}},   {{1, 0, 0, 1}, {hi_x, hi_y}},
-                               {{1, 0, 0, 1}, {lo + 0.5, 30.3}}, {{1, 0, 0, 1}, {hi_x - 0.2, 70.6}}};
+    const std::vector<Warp> warps = {
+        {{1, 0, 0, 1}, {lo, lo}},         {{1, 0, 0, 1}, {hi_x, lo}},
+        {{1, 0, 0, 1}, {lo, hi_y}},       {{1, 0, 0, 1}, {hi_x, hi_y}},
+        {{1, 0, 0, 1}, {lo + 0.5, 30.3}}, {{1, 0, 0, 1}, {hi_x - 0.2, 70.6}}};
     check(*im, *tpl, warps);
   }
 }

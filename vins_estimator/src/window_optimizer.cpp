@@ -272,7 +272,9 @@ void Estimator::optimize() {
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     std::vector<double*> blocks;
     problem.GetParameterBlocks(&blocks);
-    for (double* b : blocks) ordering->AddElementToGroup(b, isDepthBlock(para_inv_depth_, b) ? 0 : 1);
+    for (double* b : blocks) {
+      ordering->AddElementToGroup(b, isDepthBlock(para_inv_depth_, b) ? 0 : 1);
+    }
     options.linear_solver_ordering = ordering;
   }
   options.trust_region_strategy_type = ceres::DOGLEG;
@@ -437,7 +439,7 @@ void Estimator::marginalize(
     }
     auto loss = std::make_shared<ceres::HuberLoss>(options_.visual_loss_scale);
     std::size_t k = 0;
-    std::size_t shared = 0;  // the solve's factors, met here in the same order
+    std::size_t shared = 0;  // the solve's factors: the same tracks, visited in the same order
     for (const FeatureTrack& t : features_.tracks()) {
       if (!features_.isUsable(t)) continue;
       double* inv_depth = &para_inv_depth_[k++];
@@ -446,9 +448,7 @@ void Estimator::marginalize(
         std::vector<double*> blocks = {para_pose_[0].data(), para_pose_[j].data(),
                                        para_ex_pose_.data(), inv_depth};
         if (useTimedFactor()) blocks.push_back(para_td_.data());
-        info.addResidualBlock(
-            shared < oldest_visual.size() ? oldest_visual[shared++] : visualFactor(t, j), loss,
-            blocks, {0, 3});
+        info.addResidualBlock(oldest_visual.at(shared++), loss, blocks, {0, 3});
       }
     }
     if (info.numResidualBlocks() == 0) {
