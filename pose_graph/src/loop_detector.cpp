@@ -127,6 +127,26 @@ std::vector<DescriptorMatch> matchDescriptorsDirect(const std::vector<BriefDescr
   return out;
 }
 
+std::vector<uint8_t> epipolarInliers(const std::vector<cv::Point2f>& a,
+                                     const std::vector<cv::Point2f>& b, double threshold_px,
+                                     double confidence) {
+  constexpr int kMaxIterations = 1000;
+  constexpr size_t kMinPairs = 8;
+  std::vector<uint8_t> none(a.size(), 0);
+  if (a.size() != b.size() || a.size() < kMinPairs) return none;
+  std::vector<uint8_t> mask;
+  cv::Mat F;
+  try {
+    F = cv::findFundamentalMat(a, b, cv::USAC_FM_8PTS, threshold_px, confidence, kMaxIterations,
+                               mask);
+  } catch (const cv::Exception&) {
+    return none;  // e.g. all pairs on one point: no model
+  }
+  if (F.empty() || mask.size() != a.size()) return none;
+  for (uint8_t& m : mask) m = m != 0;
+  return mask;
+}
+
 double relativeYawDeg(const Eigen::Matrix3d& R_w_a, const Eigen::Matrix3d& R_w_b) {
   const Eigen::Matrix3d R = R_w_a * R_w_b.transpose();
   // ZYX yaw of the world-frame rotation; for a rotation about z alone this is its angle.
@@ -187,14 +207,8 @@ bool LoopVerifier::matchAndFilter2d(const LoopKeyframe& query, const LoopKeyfram
     b.emplace_back(static_cast<float>(f * m->old_norm[i].x() + cx),
                    static_cast<float>(f * m->old_norm[i].y() + cy));
   }
-  std::vector<uchar> mask;
-  const cv::Mat F = cv::findFundamentalMat(a, b, cv::FM_RANSAC, params_.fundamental_threshold_px,
-                                           params_.fundamental_confidence, mask);
-  if (F.empty() || mask.size() != a.size()) {
-    out->fundamental_inliers = 0;
-    out->rejection = "fundamental-matrix RANSAC found no model";
-    return false;
-  }
+  const std::vector<uint8_t> mask =
+      epipolarInliers(a, b, params_.fundamental_threshold_px, params_.fundamental_confidence);
   Matched kept;
   for (size_t i = 0; i < mask.size(); ++i) {
     if (!mask[i]) continue;

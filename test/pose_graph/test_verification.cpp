@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <memory>
+#include <random>
 
 #include "pose_graph_test_helpers.h"
 #include "vins/pose_graph/loop_detector.h"
@@ -180,6 +181,103 @@ TEST(LoopVerification, DirectIndexMatchesAreASubsetOfBruteForce) {
     same += d.distance == it->distance ? 1 : 0;  // the nearest (ties may pick another point)
   }
   EXPECT_GT(same, direct.size() * 3 / 4);
+}
+
+/// Two views of 120 points 2-6 m away at the virtual focal (460 px, 752x480): the true pairs with
+/// 0.3 px noise, a third of the pairs replaced by random pixels. The check keeps the true pairs
+/// and drops nearly all random ones; a pair moved off its epipolar line counts by its Sampson distance.
+TEST(EpipolarInliers, SeparatesTruePairsFromRandomOnes) {
+  const double f = 460.0, cx = 376.0, cy = 240.0;
+  const Eigen::Matrix3d R_b_a =
+      Eigen::AngleAxisd(0.2, Eigen::Vector3d(0.1, 1.0, 0.2).normalized()).matrix();
+  const Eigen::Vector3d t_b_a(0.6, -0.1, 0.15);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  auto project = [&](const Eigen::Vector3d& X) {
+    return cv::Point2f(static_cast<float>(f * X.x() / X.z() + cx),
+                       static_cast<float>(f * X.y() / X.z() + cy));
+  };
+  std::vector<cv::Point2f> a, b;
+  std::vector<bool> truth;
+  while (a.size() < 120) {
+    const Eigen::Vector3d X_a(2.0 * u(rng), 1.5 * u(rng), 4.0 + 2.0 * u(rng));
+    const Eigen::Vector3d X_b = R_b_a * X_a + t_b_a;
+    const cv::Point2f pa = project(X_a), pb = project(X_b);
+    if (pb.x < 0 || pb.x > 751 || pb.y < 0 || pb.y > 479) continue;
+    const bool outlier = a.size() % 3 == 0;
+    a.push_back(pa + cv::Point2f(static_cast<float>(noise(rng)), static_cast<float>(noise(rng))));
+    b.push_back(outlier ? cv::Point2f(static_cast<float>(376 + 370 * u(rng)),
+                                      static_cast<float>(240 + 235 * u(rng)))
+                        : pb + cv::Point2f(static_cast<float>(noise(rng)),
+                                           static_cast<float>(noise(rng))));
+    truth.push_back(!outlier);
+  }
+  // The fundamental matrix of the truth, F = K^-T [t]x R K^-1, for the Sampson distances.
+  Eigen::Matrix3d K;
+  K << f, 0, cx, 0, f, cy, 0, 0, 1;
+  Eigen::Matrix3d tx;
+  tx << 0, -t_b_a.z(), t_b_a.y(), t_b_a.z(), 0, -t_b_a.x(), -t_b_a.y(), t_b_a.x(), 0;
+  const Eigen::Matrix3d F = K.inverse().transpose() * tx * R_b_a * K.inverse();
+  auto sampson = [&](const cv::Point2f& pa, const cv::Point2f& pb) {
+    const Eigen::Vector3d xa(pa.x, pa.y, 1.0), xb(pb.x, pb.y, 1.0);
+    const Eigen::Vector3d Fa = F * xa, Ftb = F.transpose() * xb;
+    const double e = xb.dot(Fa);
+    return std::abs(e) / std::sqrt(Fa.head<2>().squaredNorm() + Ftb.head<2>().squaredNorm());
+  };
+
+  const std::vector<uint8_t> mask = epipolarInliers(a, b, 3.0, 0.99);
+  ASSERT_EQ(mask.size(), a.size());
+  int kept_true = 0, kept_random = 0, random_near_line = 0, n_true = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    n_true += truth[i];
+    if (truth[i]) {
+      kept_true += mask[i];
+    } else {
+      kept_random += mask[i];
+      random_near_line += sampson(a[i], b[i]) < 3.0;  // random pixels can fall on their line
+    }
+  }
+  std::printf("true pairs kept %d of %d, random pairs kept %d (%d of them within 3 px)\n",
+              kept_true, n_true, kept_random, random_near_line);
+  EXPECT_GE(kept_true, n_true - 1);
+  // The model USAC returns fits the true pairs but is not the truth: on this set it also fits two
+  // random pairs (0.2 and 1.6 px from it, 15 and 8 px from the true one). PnP RANSAC follows.
+  EXPECT_LE(kept_random, random_near_line + 3);
+
+  // Move true pairs across their epipolar line in the second view: 1.5 px Sampson distance
+  // stays in, 8 px goes out.
+  std::vector<cv::Point2f> moved = b;
+  std::vector<int> near, far;
+  for (size_t i = 1; i < a.size() && far.size() < 10; ++i) {
+    if (!truth[i]) continue;
+    const Eigen::Vector3d l = F * Eigen::Vector3d(a[i].x, a[i].y, 1.0);
+    const Eigen::Vector2d n = l.head<2>().normalized();
+    const double target = near.size() < 10 ? 1.5 : 8.0;
+    // The Sampson distance grows linearly with the move along the line's normal.
+    const double per_px = sampson(a[i], b[i] + cv::Point2f(static_cast<float>(n.x()),
+                                                           static_cast<float>(n.y()))) -
+                          sampson(a[i], b[i]);
+    if (std::abs(per_px) < 0.3) continue;
+    const double step = (target - sampson(a[i], b[i])) / per_px;
+    moved[i] = b[i] + cv::Point2f(static_cast<float>(step * n.x()), static_cast<float>(step * n.y()));
+    (near.size() < 10 ? near : far).push_back(static_cast<int>(i));
+  }
+  ASSERT_EQ(far.size(), 10u);
+  const std::vector<uint8_t> mask2 = epipolarInliers(a, moved, 3.0, 0.99);
+  int near_in = 0, far_in = 0;
+  for (int i : near) near_in += mask2[i];
+  for (int i : far) far_in += mask2[i];
+  EXPECT_GE(near_in, 9);
+  EXPECT_EQ(far_in, 0);
+
+  // Degenerate and short input: all zeros, no throw.
+  EXPECT_EQ(epipolarInliers({a.begin(), a.begin() + 7}, {b.begin(), b.begin() + 7}, 3.0, 0.99),
+            std::vector<uint8_t>(7, 0));
+  const std::vector<cv::Point2f> same(40, cv::Point2f(100.0f, 100.0f));
+  const std::vector<uint8_t> degenerate = epipolarInliers(same, same, 3.0, 0.99);
+  ASSERT_EQ(degenerate.size(), 40u);
+  EXPECT_TRUE(epipolarInliers(a, {b.begin(), b.end() - 1}, 3.0, 0.99).size() == a.size());
 }
 
 /// 64 keyframes on a circle looking outwards, 6 degrees apart (the camera sees ~80 degrees):

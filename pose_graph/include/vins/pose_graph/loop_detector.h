@@ -8,7 +8,8 @@
 ///     the distance is below max_hamming (80); no ratio or cross check (as the original);
 ///  2. 2D-2D: fundamental-matrix RANSAC on the matched points, both undistorted through the
 ///     camera model to normalized coordinates and put on a virtual pinhole of focal 460 px
-///     centred on the image (so the 3 px threshold means the same for every camera);
+///     centred on the image (so the 3 px threshold means the same for every camera); see
+///     epipolarInliers();
 ///  3. 3D-2D: PnP RANSAC of the old camera from the query's 3-D window points (in the query's
 ///     world, from the estimator) and the old normalized points, starting from the query's pose,
 ///     reprojection threshold 10 px at the virtual focal, 100 iterations;
@@ -45,7 +46,7 @@ struct LoopVerificationParams {
   int min_loop_inliers = 25;  ///< every stage needs more than this many points (MIN_LOOP_NUM)
   bool use_fundamental_check = true;
   double virtual_focal_px = 460.0;        ///< focal of the virtual pinhole for the thresholds
-  double fundamental_threshold_px = 3.0;  ///< F-RANSAC epipolar distance [px at the focal]
+  double fundamental_threshold_px = 3.0;  ///< F-RANSAC Sampson distance [px at the focal]
   double fundamental_confidence = 0.99;
   double pnp_threshold_px = 10.0;  ///< PnP reprojection threshold [px at the focal]
   int pnp_iterations = 100;
@@ -143,6 +144,22 @@ struct LoopVerification {
 /// about the world z axis from b to a. Unlike the difference of ZYX yaws of R_a and R_b (the
 /// original's R2ypr), it stays defined when a body axis used for the ZYX angles points up, as
 /// EuRoC's IMU x axis does (pitch -90 deg, gimbal lock).
+/// @brief The 2D-2D check: the inlier mask (1 = inlier, same length as @p a) of a fundamental
+/// matrix between the point pairs @p a[i] <-> @p b[i] [px], from OpenCV's USAC with 8-point
+/// minimal samples (cv::USAC_FM_8PTS: uniform sampling, MSAC score, local optimization, at most
+/// 1000 iterations, stopping when @p confidence is reached). A pair is an inlier when its Sampson
+/// distance to the model is below @p threshold_px. All zeros when there are fewer than 8 pairs,
+/// no model is found, or OpenCV rejects the input.
+///
+/// The classic cv::FM_RANSAC (7-point samples, no local optimization) runs all 1000 iterations
+/// on loop candidates, whose descriptor matches are only 10-55 % inliers: 13 ms per candidate;
+/// the loop verification took 14 % of all CPU time on the V1_01 replay. USAC stops after
+/// 1.1-1.3 ms on the same point sets and, from the better model its local optimization finds,
+/// keeps a few more inliers.
+std::vector<uint8_t> epipolarInliers(const std::vector<cv::Point2f>& a,
+                                     const std::vector<cv::Point2f>& b, double threshold_px,
+                                     double confidence);
+
 double relativeYawDeg(const Eigen::Matrix3d& R_w_a, const Eigen::Matrix3d& R_w_b);
 
 /// @brief Steps 1-4 for one candidate.
