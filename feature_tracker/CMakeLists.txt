@@ -7,6 +7,7 @@ add_library(vins_feature_tracker
   src/shi_tomasi.cpp
   src/patch_refiner.cpp
   src/patch_sampling.cpp
+  src/lk_flow.cpp
   src/feature_tracker.cpp
   src/track_image.cpp
   src/image_guard.cpp
@@ -20,8 +21,10 @@ set_source_files_properties(src/clahe.cpp PROPERTIES COMPILE_OPTIONS -ffp-contra
 # chosen at run time; only this file is compiled for AVX2 (see patch_sampling_kernel.h).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND
    CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_sources(vins_feature_tracker PRIVATE src/patch_sampling_avx2.cpp)
-  set_source_files_properties(src/patch_sampling_avx2.cpp PROPERTIES COMPILE_OPTIONS -mavx2)
+  target_sources(vins_feature_tracker PRIVATE src/patch_sampling_avx2.cpp src/lk_flow_avx2.cpp)
+  set_source_files_properties(src/patch_sampling_avx2.cpp src/lk_flow_avx2.cpp
+    PROPERTIES COMPILE_OPTIONS -mavx2)
+  set_source_files_properties(src/lk_flow.cpp PROPERTIES COMPILE_DEFINITIONS VINS_HAVE_LK_AVX2=1)
   set_source_files_properties(src/patch_sampling.cpp PROPERTIES
     COMPILE_DEFINITIONS VINS_HAVE_PATCH_SAMPLING_AVX2=1)
 endif()

@@ -18,6 +18,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -26,6 +27,7 @@
 #include "vins/camera_models/camera.h"
 #include "vins/common/sample_stats.h"
 #include "vins/feature_tracker/feature_tracker.h"
+#include "vins/feature_tracker/lk_flow.h"
 #include "vins/feature_tracker/patch_refiner.h"
 #include "vins/feature_tracker/shi_tomasi.h"
 #include "vins/feature_tracker/tracker_steps.h"
@@ -274,6 +276,69 @@ int main(int argc, char** argv) {
                                       "portable", &t_portable},
                                   {"AVX2", &t_avx2}}) {
       if (v->empty()) continue;
+      const vins::SampleStats st = vins::sampleStats(*v);
+      std::printf("%-34s %10.3f %10.3f %10.3f\n", name, st.median, st.p95, st.mean);
+    }
+  }
+  // The pyramidal LK alone: each image's 150 corners tracked into the same image moved by
+  // (3.3, -1.6) px, on kept pyramids, by cv::calcOpticalFlowPyrLK and by lk_flow.h's two
+  // variants; fastest of 3 runs each.
+  {
+    std::vector<double> t_cv, t_portable, t_best, diff;
+    std::size_t status_differs = 0, points = 0;
+    const cv::Size win(params.klt_window_px, params.klt_window_px);
+    for (const cv::Mat& img : images) {
+      const cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, 3.3, 0, 1, -1.6);
+      cv::Mat moved;
+      cv::warpAffine(img, moved, M, img.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+      std::vector<cv::Mat> pa, pb;
+      cv::buildOpticalFlowPyramid(img, pa, win, params.klt_pyramid_levels, false);
+      cv::buildOpticalFlowPyramid(moved, pb, win, params.klt_pyramid_levels, false);
+      const std::vector<cv::Point2f> pts =
+          vins::tracker::detectCorners(img, cv::Mat(), params.max_cnt, params.min_dist_px, {});
+      std::vector<cv::Point2f> out_cv, out_p, out_b;
+      std::vector<std::uint8_t> s_cv, s_p, s_b;
+      std::vector<float> err;
+      vins::tracker::LkFlowOptions lk;
+      lk.window_px = params.klt_window_px;
+      lk.max_level = params.klt_pyramid_levels;
+      vins::tracker::LkFlowOptions lk_portable = lk;
+      lk_portable.force_portable = true;
+      double best[3] = {1e30, 1e30, 1e30};
+      for (int rep = 0; rep < 3; ++rep) {
+        auto t0 = std::chrono::steady_clock::now();
+        cv::calcOpticalFlowPyrLK(pa, pb, pts, out_cv, s_cv, err, win, params.klt_pyramid_levels);
+        auto t1 = std::chrono::steady_clock::now();
+        vins::tracker::trackPyramidalLk(pa, pb, pts, &out_p, &s_p, lk_portable);
+        auto t2 = std::chrono::steady_clock::now();
+        vins::tracker::trackPyramidalLk(pa, pb, pts, &out_b, &s_b, lk);
+        auto t3 = std::chrono::steady_clock::now();
+        best[0] = std::min(best[0], std::chrono::duration<double, std::milli>(t1 - t0).count());
+        best[1] = std::min(best[1], std::chrono::duration<double, std::milli>(t2 - t1).count());
+        best[2] = std::min(best[2], std::chrono::duration<double, std::milli>(t3 - t2).count());
+      }
+      t_cv.push_back(best[0]);
+      t_portable.push_back(best[1]);
+      t_best.push_back(best[2]);
+      for (std::size_t i = 0; i < pts.size(); ++i) {
+        ++points;
+        status_differs += s_cv[i] != s_b[i] || s_p[i] != s_b[i];
+        if (s_cv[i] && s_b[i]) {
+          diff.push_back(std::hypot(out_cv[i].x - out_b[i].x, out_cv[i].y - out_b[i].y));
+        }
+      }
+    }
+    std::sort(diff.begin(), diff.end());
+    std::printf("\npyramidal LK alone (%zu images, %zu points moved by (3.3, -1.6) px, %d levels; "
+                "status differs on %zu; |ours - OpenCV| median %.4f, max %.4f px; this CPU: %s)\n",
+                images.size(), points, params.klt_pyramid_levels, status_differs,
+                diff.empty() ? 0.0 : diff[diff.size() / 2], diff.empty() ? 0.0 : diff.back(),
+                vins::tracker::lkFlowVariant());
+    std::printf("%-34s %10s %10s %10s\n", "LK [ms per image]", "median", "p95", "mean");
+    for (const auto& [name, v] : {std::pair<const char*, std::vector<double>*>{
+                                      "cv::calcOpticalFlowPyrLK", &t_cv},
+                                  {"lk_flow portable", &t_portable},
+                                  {"lk_flow (this CPU's variant)", &t_best}}) {
       const vins::SampleStats st = vins::sampleStats(*v);
       std::printf("%-34s %10.3f %10.3f %10.3f\n", name, st.median, st.p95, st.mean);
     }

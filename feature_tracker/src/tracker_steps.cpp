@@ -8,6 +8,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "vins/feature_tracker/lk_flow.h"
+
 namespace vins::tracker {
 
 namespace {
@@ -23,12 +25,9 @@ cv::Mat equalizeClahe(const cv::Mat& mono8) {
 }
 
 std::vector<cv::Mat> buildKltPyramid(const cv::Mat& mono8, const KltOptions& options) {
-  // Without the Scharr derivatives: calcOpticalFlowPyrLK then computes them for the previous
-  // image one level at a time, into a buffer still in cache when its windows read it. The
-  // tracks are the same bit for bit; pyramid plus LK take 25 % less time in vins_tracker_bench
-  // (2.5-2.9 -> 1.9-2.2 ms per image; 2-4 % of the tracker inside vins_run, where the rest of
-  // the pipeline runs between two images), and the kept pyramid holds no 4-byte-per-pixel
-  // derivative images.
+  // Without the Scharr derivatives: trackKlt() takes them around each window only (OpenCV's
+  // LK would compute them for every pixel of every level), and the kept pyramid holds no
+  // 4-byte-per-pixel derivative images.
   std::vector<cv::Mat> pyramid;
   cv::buildOpticalFlowPyramid(mono8, pyramid, cv::Size(options.window_px, options.window_px),
                               options.pyramid_levels, /*withDerivatives=*/false);
@@ -42,9 +41,10 @@ std::vector<std::uint8_t> trackKlt(const std::vector<cv::Mat>& prev_pyramid,
   std::vector<std::uint8_t> status;
   next_px->clear();
   if (prev_px.empty()) return status;
-  std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(prev_pyramid, next_pyramid, prev_px, *next_px, status, err,
-                           cv::Size(options.window_px, options.window_px), options.pyramid_levels);
+  LkFlowOptions lk;
+  lk.window_px = options.window_px;
+  lk.max_level = options.pyramid_levels;
+  trackPyramidalLk(prev_pyramid, next_pyramid, prev_px, next_px, &status, lk);
   return status;
 }
 

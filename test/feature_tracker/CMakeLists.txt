@@ -4,6 +4,7 @@ if(VINS_BUILD_CORE_TESTS)
   vins_add_gtest(vins_feature_tracker_test
     SOURCES
       test_steps.cpp
+      test_lk_flow.cpp
       test_shi_tomasi.cpp
       test_clahe.cpp
       test_patch_refiner.cpp

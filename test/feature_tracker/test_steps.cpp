@@ -71,11 +71,12 @@ TEST(TrackerSteps, KltTracksALargeShiftThroughThePyramid) {
   EXPECT_LT(median(err), 0.05);
 }
 
-TEST(TrackerSteps, KltOnKeptPyramidsIsTheOriginalsCallBitForBit) {
+TEST(TrackerSteps, KltOnKeptPyramidsAgreesWithTheOriginalsCall) {
   // VINS-Mono calls calcOpticalFlowPyrLK(prev_img, cur_img, ...), building both pyramids each
-  // time; the tracker builds each image's pyramid once and keeps it. Same points, same status,
-  // same float coordinates, also for points at the image's edges (windows reaching into the
-  // pyramid's borders) and for a motion the pyramid has to recover.
+  // time; the tracker builds each image's pyramid once, keeps it, and runs its own pyramidal LK
+  // (lk_flow.h) on it. Same status and, to well under a hundredth of a pixel, the same points,
+  // also for points at the image's edges (windows reaching into the pyramid's borders) and for
+  // a motion the pyramid has to recover.
   const auto blobs = vins_tracker_test::randomBlobs();
   const vt::KltOptions klt;
   for (const auto& [du, dv] : {std::pair<double, double>{2.6, -1.7}, {-21.3, 12.4}, {0.0, 0.0}}) {
@@ -101,8 +102,7 @@ TEST(TrackerSteps, KltOnKeptPyramidsIsTheOriginalsCallBitForBit) {
     ASSERT_EQ(status, ref_status);
     for (std::size_t i = 0; i < pts.size(); ++i) {
       if (status[i] == 0) continue;
-      EXPECT_EQ(ours[i].x, ref[i].x) << i;
-      EXPECT_EQ(ours[i].y, ref[i].y) << i;
+      EXPECT_LT(std::hypot(ours[i].x - ref[i].x, ours[i].y - ref[i].y), 0.02) << i;
     }
   }
 }

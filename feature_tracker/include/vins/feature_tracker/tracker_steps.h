@@ -33,9 +33,10 @@ struct KltOptions {
 /// it as the "next" image now and as the "previous" image at the next frame.
 std::vector<cv::Mat> buildKltPyramid(const cv::Mat& mono8, const KltOptions& options);
 
-/// @brief Tracks @p prev_px from @p prev_pyramid into @p next_pyramid (cv::calcOpticalFlowPyrLK,
-/// OpenCV's default termination: 30 iterations or 0.01 px). Fills @p next_px (same size as
-/// @p prev_px) and returns per point 1 when the flow was found, 0 otherwise.
+/// @brief Tracks @p prev_px from @p prev_pyramid into @p next_pyramid (trackPyramidalLk() of
+/// lk_flow.h: cv::calcOpticalFlowPyrLK's method and rules, OpenCV's default termination, 30
+/// iterations or 0.01 px). Fills @p next_px (same size as @p prev_px) and returns per point 1
+/// when the flow was found, 0 otherwise.
 std::vector<std::uint8_t> trackKlt(const std::vector<cv::Mat>& prev_pyramid,
                                    const std::vector<cv::Mat>& next_pyramid,
                                    const std::vector<cv::Point2f>& prev_px,
