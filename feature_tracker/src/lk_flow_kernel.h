@@ -50,6 +50,21 @@ inline float laneSum(const Lanes& v) {
   return s;
 }
 
+/// Bilinear weights of the fraction (fx, fy): the 2x2 neighbours' in reading order.
+struct Bilinear {
+  Lanes w00, w01, w10, w11;
+  Bilinear(float fx, float fy)
+      : w00(splat((1.0f - fx) * (1.0f - fy))),
+        w01(splat(fx * (1.0f - fy))),
+        w10(splat((1.0f - fx) * fy)),
+        w11(splat(fx * fy)) {}
+  /// Lanes i..i+7 of the row between grid rows r0 and r1 = r0 + one row.
+  Lanes at(const float* r0, const float* r1, int i) const {
+    return w00 * load(r0 + i) + w01 * load(r0 + i + 1) + w10 * load(r1 + i) +
+           w11 * load(r1 + i + 1);
+  }
+};
+
 /// Eight bytes as eight floats (exact: every variant gives the same values).
 inline Lanes bytesToLanes(const std::uint8_t* p) {
   Lanes v;
@@ -168,9 +183,7 @@ inline bool trackPointImpl(const LkLevelView* levels, const LkKernelParams& p, f
 
     // The window of the previous image and G.
     {
-      const float ax = px - static_cast<float>(ix), ay = py - static_cast<float>(iy);
-      const Lanes w00 = splat((1.0f - ax) * (1.0f - ay)), w01 = splat(ax * (1.0f - ay));
-      const Lanes w10 = splat((1.0f - ax) * ay), w11 = splat(ax * ay);
+      const Bilinear w(px - static_cast<float>(ix), py - static_cast<float>(iy));
       Lanes a11 = splat(0.0f), a12 = splat(0.0f), a22 = splat(0.0f);
       for (int j = 0; j < win; ++j) {
         const float* i0 = raw + (j + 1) * kRow + 1;
@@ -181,12 +194,9 @@ inline bool trackPointImpl(const LkLevelView* levels, const LkKernelParams& p, f
         const float* y1 = y0 + kRow;
         for (int g = 0; g < groups; ++g) {
           const int i = g * kLanes;
-          const Lanes iv = w00 * load(i0 + i) + w01 * load(i0 + i + 1) + w10 * load(i1 + i) +
-                           w11 * load(i1 + i + 1);
-          Lanes xv = w00 * load(x0 + i) + w01 * load(x0 + i + 1) + w10 * load(x1 + i) +
-                     w11 * load(x1 + i + 1);
-          Lanes yv = w00 * load(y0 + i) + w01 * load(y0 + i + 1) + w10 * load(y1 + i) +
-                     w11 * load(y1 + i + 1);
+          const Lanes iv = w.at(i0, i1, i);
+          Lanes xv = w.at(x0, x1, i);
+          Lanes yv = w.at(y0, y1, i);
           if (g == groups - 1) {
             xv *= lane_valid;
             yv *= lane_valid;
@@ -227,18 +237,14 @@ inline bool trackPointImpl(const LkLevelView* levels, const LkKernelParams& p, f
           grid_y = jy;
           have_grid = true;
         }
-        const float bx = nx - static_cast<float>(jx), by = ny - static_cast<float>(jy);
-        const Lanes v00 = splat((1.0f - bx) * (1.0f - by)), v01 = splat(bx * (1.0f - by));
-        const Lanes v10 = splat((1.0f - bx) * by), v11 = splat(bx * by);
+        const Bilinear wn(nx - static_cast<float>(jx), ny - static_cast<float>(jy));
         Lanes b1 = splat(0.0f), b2 = splat(0.0f);
         for (int j = 0; j < win; ++j) {
           const float* n0 = nb + j * kRow;
           const float* n1 = n0 + kRow;
           for (int g = 0; g < groups; ++g) {
             const int i = g * kLanes;
-            const Lanes jv = v00 * load(n0 + i) + v01 * load(n0 + i + 1) + v10 * load(n1 + i) +
-                             v11 * load(n1 + i + 1);
-            const Lanes diff = jv - load(wi + j * kRow + i);
+            const Lanes diff = wn.at(n0, n1, i) - load(wi + j * kRow + i);
             b1 += diff * load(wx + j * kRow + i);
             b2 += diff * load(wy + j * kRow + i);
           }
