@@ -1,11 +1,14 @@
 #include "vins/runner/png_gray_reader.h"
 
+#include <fcntl.h>
 #include <libdeflate.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <array>
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <iterator>
 #include <utility>
 
@@ -122,14 +125,29 @@ PngGrayReader::PngGrayReader() : inflater_(std::make_unique<Decompressor>()) {}
 PngGrayReader::~PngGrayReader() = default;
 
 cv::Mat PngGrayReader::read(const std::string& path, std::string* why) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail(why, "cannot be opened");
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size <= 0) return fail(why, "is empty");
-  in.seekg(0, std::ios::beg);
-  file_.resize(static_cast<std::size_t>(size));
-  if (!in.read(reinterpret_cast<char*>(file_.data()), size)) return fail(why, "cannot be read");
+  // POSIX calls instead of a std::ifstream: its buffered read was a tenth of the time of a
+  // whole decode (1.5 % of a run).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return fail(why, "cannot be opened");
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return fail(why, "cannot be opened");
+  }
+  if (st.st_size <= 0) {
+    ::close(fd);
+    return fail(why, "is empty");
+  }
+  file_.resize(static_cast<std::size_t>(st.st_size));
+  std::size_t got = 0;
+  while (got < file_.size()) {
+    const ssize_t n = ::read(fd, file_.data() + got, file_.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  if (got != file_.size()) return fail(why, "cannot be read");
   return decode(file_, why);
 }
 
