@@ -27,8 +27,12 @@ struct PointChain {
   Eigen::Vector3d P_ci, P_bi, P_bj, P_cj;
 };
 
+/// @p with_jacobian_terms false: only the point (P_ci, P_bi, P_bj, P_cj) and the rotations that
+/// give it; R_c_w_j and R_c_ci, which only the Jacobians use, are left unset (Ceres evaluates
+/// the cost alone at every candidate step). The point's values are the same either way.
 PointChain pointChain(const double* pose_i, const double* pose_j, const double* ex_pose,
-                      double inv_depth, const Eigen::Vector3d& ray_i) {
+                      double inv_depth, const Eigen::Vector3d& ray_i,
+                      bool with_jacobian_terms = true) {
   PointChain c;
   const Eigen::Map<const Eigen::Vector3d> p_w_bi(pose_i);
   const Eigen::Map<const Eigen::Vector3d> p_w_bj(pose_j);
@@ -41,6 +45,7 @@ PointChain pointChain(const double* pose_i, const double* pose_j, const double* 
   const Eigen::Vector3d P_w = c.R_w_bi * c.P_bi + p_w_bi;
   c.P_bj = c.R_w_bj.transpose() * (P_w - p_w_bj);
   c.P_cj = c.R_b_c.transpose() * (c.P_bj - p_b_c);
+  if (!with_jacobian_terms) return c;
   c.R_c_w_j = c.R_b_c.transpose() * c.R_w_bj.transpose();
   c.R_c_ci = c.R_c_w_j * c.R_w_bi * c.R_b_c;
   return c;
@@ -76,21 +81,25 @@ void chainJacobians(const Eigen::Matrix<double, 2, 3>& dr_dP, const PointChain& 
   }
 }
 
-/// Sphere residual s B^T (P/|P| - u) and its derivative with respect to P.
+/// Sphere residual s B^T (P/|P| - u) and, unless @p dr_dP is null, its derivative with respect
+/// to P.
 void sphereResidual(const Eigen::Vector3d& P, const Eigen::Vector3d& u,
                     const Eigen::Matrix<double, 3, 2>& B, double s, Eigen::Vector2d* r,
                     Eigen::Matrix<double, 2, 3>* dr_dP) {
   const double norm = P.norm();
   const Eigen::Vector3d n = P / norm;
   *r = s * B.transpose() * (n - u);
+  if (dr_dP == nullptr) return;
   *dr_dP = s * B.transpose() * (Eigen::Matrix3d::Identity() - n * n.transpose()) / norm;
 }
 
-/// Plane residual s (P.xy/P.z - m.xy) and its derivative with respect to P.
+/// Plane residual s (P.xy/P.z - m.xy) and, unless @p dr_dP is null, its derivative with respect
+/// to P.
 void planeResidual(const Eigen::Vector3d& P, const Eigen::Vector2d& m, double s, Eigen::Vector2d* r,
                    Eigen::Matrix<double, 2, 3>* dr_dP) {
   const double inv_z = 1.0 / P.z();
   *r = s * (P.head<2>() * inv_z - m);
+  if (dr_dP == nullptr) return;
   *dr_dP << inv_z, 0.0, -P.x() * inv_z * inv_z, 0.0, inv_z, -P.y() * inv_z * inv_z;
   *dr_dP *= s;
 }
@@ -122,19 +131,21 @@ ProjectionFactor::ProjectionFactor(const Eigen::Vector3d& ray_i, const Eigen::Ve
 Eigen::Vector3d ProjectionFactor::pointInCameraJ(const double* pose_i, const double* pose_j,
                                                  const double* ex_pose, double inv_depth,
                                                  const Eigen::Vector3d& ray_i) {
-  return pointChain(pose_i, pose_j, ex_pose, inv_depth, ray_i).P_cj;
+  return pointChain(pose_i, pose_j, ex_pose, inv_depth, ray_i, false).P_cj;
 }
 
 bool ProjectionFactor::Evaluate(double const* const* parameters, double* residuals,
                                 double** jacobians) const {
   const double inv_depth = parameters[3][0];
-  const PointChain c = pointChain(parameters[0], parameters[1], parameters[2], inv_depth, ray_i_);
+  const PointChain c = pointChain(parameters[0], parameters[1], parameters[2], inv_depth, ray_i_,
+                                  jacobians != nullptr);
   Eigen::Vector2d r;
   Eigen::Matrix<double, 2, 3> dr_dP;
+  Eigen::Matrix<double, 2, 3>* want_dr_dP = jacobians != nullptr ? &dr_dP : nullptr;
   if (model_ == VisualResidualModel::kUnitSphere) {
-    sphereResidual(c.P_cj, meas_j_, basis_j_, sqrt_info_, &r, &dr_dP);
+    sphereResidual(c.P_cj, meas_j_, basis_j_, sqrt_info_, &r, want_dr_dP);
   } else {
-    planeResidual(c.P_cj, meas_j_.head<2>(), sqrt_info_, &r, &dr_dP);
+    planeResidual(c.P_cj, meas_j_.head<2>(), sqrt_info_, &r, want_dr_dP);
   }
   Eigen::Map<Eigen::Vector2d>{residuals} = r;
   if (jacobians != nullptr) chainJacobians(dr_dP, c, ray_i_, inv_depth, parameters, jacobians);
@@ -164,7 +175,8 @@ bool ProjectionTdFactor::Evaluate(double const* const* parameters, double* resid
   const double td = parameters[4][0];
   const Eigen::Vector3d m_i = point_i_ - shiftI(td) * vel_i_;
   const Eigen::Vector3d m_j = point_j_ - shiftJ(td) * vel_j_;
-  const PointChain c = pointChain(parameters[0], parameters[1], parameters[2], inv_depth, m_i);
+  const PointChain c =
+      pointChain(parameters[0], parameters[1], parameters[2], inv_depth, m_i, jacobians != nullptr);
 
   Eigen::Vector2d r;
   Eigen::Matrix<double, 2, 3> dr_dP;
