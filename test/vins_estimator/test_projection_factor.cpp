@@ -127,6 +127,49 @@ TEST(ProjectionFactor, ResidualIsZeroForExactObservations) {
   }
 }
 
+// The factors keep the rotations of each (pose i, pose j, extrinsic) triple between terms
+// (projection_factor.cpp). Blocks changed in place, at the same addresses, must give what fresh
+// copies of the new values give, bit for bit; and a term evaluated between others of other
+// pairs (other table slots) the same as alone.
+TEST(ProjectionFactor, RotationsKeptPerPairFollowBlocksChangedInPlace) {
+  std::mt19937 rng(9);
+  TwoView a = randomTwoView(rng);
+  const TwoView b = randomTwoView(rng);
+  const ProjectionFactor f(a.point_ci, a.P_cj.normalized());
+  auto evaluate = [&f](const Vec7& pi, const Vec7& pj, const Vec7& ex, double lambda,
+                       Eigen::Vector2d* r, Eigen::Matrix<double, 2, 7, Eigen::RowMajor>* J0) {
+    const double* params[] = {pi.data(), pj.data(), ex.data(), &lambda};
+    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> J1, J2;
+    Eigen::Vector2d J3;
+    double* jac[] = {J0->data(), J1.data(), J2.data(), J3.data()};
+    ASSERT_TRUE(f.Evaluate(params, r->data(), jac));
+  };
+  Eigen::Vector2d r_a, r_b, r_fresh, r_again;
+  Eigen::Matrix<double, 2, 7, Eigen::RowMajor> J_a, J_b, J_fresh, J_again;
+  evaluate(a.pose_i, a.pose_j, a.ex, a.inv_depth, &r_a, &J_a);
+  // The same arrays, now holding b's poses (a solver's step writes them in place).
+  a.pose_i = b.pose_i;
+  a.pose_j = b.pose_j;
+  a.ex = b.ex;
+  evaluate(a.pose_i, a.pose_j, a.ex, a.inv_depth, &r_b, &J_b);
+  const Vec7 pi = b.pose_i, pj = b.pose_j, ex = b.ex;  // copies elsewhere on the stack
+  evaluate(pi, pj, ex, a.inv_depth, &r_fresh, &J_fresh);
+  EXPECT_EQ(r_b, r_fresh);
+  EXPECT_EQ(J_b, J_fresh);
+  EXPECT_NE(r_a, r_b);
+  // Many other pairs in between, then the same term again.
+  std::vector<TwoView> others;
+  for (int k = 0; k < 300; ++k) others.push_back(randomTwoView(rng));
+  for (const TwoView& o : others) {
+    Eigen::Vector2d r;
+    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> J;
+    evaluate(o.pose_i, o.pose_j, o.ex, o.inv_depth, &r, &J);
+  }
+  evaluate(a.pose_i, a.pose_j, a.ex, a.inv_depth, &r_again, &J_again);
+  EXPECT_EQ(r_again, r_b);
+  EXPECT_EQ(J_again, J_b);
+}
+
 TEST(ProjectionFactor, SphereWorksForRaysBeyondNinetyDegrees) {
   // A fisheye-like observation behind the image plane (z < 0): the sphere residual is still zero
   // for the exact ray and grows with the angular error.

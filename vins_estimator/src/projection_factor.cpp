@@ -1,7 +1,10 @@
 #include "vins/estimator/projection_factor.h"
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "vins/estimator/pose_manifold.h"
 
@@ -19,35 +22,68 @@ Eigen::Matrix3d rotationOf(const double* pose) {
   return Eigen::Map<const Eigen::Quaterniond>(pose + 3).normalized().toRotationMatrix();
 }
 
+/// The rotations of a (pose i, pose j, extrinsic) triple and the products of them that every
+/// visual term between frames i and j needs. They depend on the three quaternions only, and one
+/// evaluation of the window meets each of its 50-odd frame pairs in a dozen terms or more, so
+/// they are kept per pair (below) instead of computed per term.
+struct PairRotations {
+  double q[12] = {};  ///< the quaternions of pose i, pose j and the extrinsic they come from
+  bool valid = false;
+  Eigen::Matrix3d R_w_bi, R_w_bj, R_b_c;
+  Eigen::Matrix3d R_c_w_j;      ///< R_b_c^T R_w_bj^T
+  Eigen::Matrix3d R_c_ci;       ///< rotation camera i -> camera j
+  Eigen::Matrix3d neg_R_cj_bi;  ///< -R_c_w_j R_w_bi (the rotation part of dP/d pose_i)
+};
+
+/// The triple's rotations: from a small per-thread table keyed by the blocks' addresses and
+/// checked against the quaternions' bits, so that it is a pure function of the three
+/// quaternions (a changed or reused block only costs a recomputation), and the values are
+/// those of the same expressions evaluated in place, bit for bit.
+const PairRotations& pairRotations(const double* pose_i, const double* pose_j,
+                                   const double* ex_pose) {
+  constexpr std::size_t kSlots = 128;
+  thread_local std::array<PairRotations, kSlots> table;
+  double q[12];
+  std::memcpy(q, pose_i + 3, 4 * sizeof(double));
+  std::memcpy(q + 4, pose_j + 3, 4 * sizeof(double));
+  std::memcpy(q + 8, ex_pose + 3, 4 * sizeof(double));
+  const std::uint64_t a = reinterpret_cast<std::uintptr_t>(pose_i) >> 3;
+  const std::uint64_t b = reinterpret_cast<std::uintptr_t>(pose_j) >> 3;
+  const std::size_t slot =
+      static_cast<std::size_t>(((a * 0x9E3779B97F4A7C15ULL) ^ (b * 0xC2B2AE3D27D4EB4FULL)) >> 57) %
+      kSlots;
+  PairRotations& e = table[slot];
+  if (e.valid && std::memcmp(e.q, q, sizeof(q)) == 0) return e;
+  std::memcpy(e.q, q, sizeof(q));
+  e.R_w_bi = rotationOf(pose_i);
+  e.R_w_bj = rotationOf(pose_j);
+  e.R_b_c = rotationOf(ex_pose);
+  e.R_c_w_j = e.R_b_c.transpose() * e.R_w_bj.transpose();
+  e.R_c_ci = e.R_c_w_j * e.R_w_bi * e.R_b_c;
+  e.neg_R_cj_bi = -e.R_c_w_j * e.R_w_bi;
+  e.valid = true;
+  return e;
+}
+
 /// The point chain of the file comment, with the rotations the Jacobians need.
 struct PointChain {
-  Eigen::Matrix3d R_w_bi, R_w_bj, R_b_c;
-  Eigen::Matrix3d R_c_w_j;  // R_b_c^T R_w_bj^T
-  Eigen::Matrix3d R_c_ci;   // rotation camera i -> camera j
+  const PairRotations* rot = nullptr;
   Eigen::Vector3d P_ci, P_bi, P_bj, P_cj;
 };
 
-/// @p with_jacobian_terms false: only the point (P_ci, P_bi, P_bj, P_cj) and the rotations that
-/// give it; R_c_w_j and R_c_ci, which only the Jacobians use, are left unset (Ceres evaluates
-/// the cost alone at every candidate step). The point's values are the same either way.
 PointChain pointChain(const double* pose_i, const double* pose_j, const double* ex_pose,
-                      double inv_depth, const Eigen::Vector3d& ray_i,
-                      bool with_jacobian_terms = true) {
+                      double inv_depth, const Eigen::Vector3d& ray_i) {
   PointChain c;
   const Eigen::Map<const Eigen::Vector3d> p_w_bi(pose_i);
   const Eigen::Map<const Eigen::Vector3d> p_w_bj(pose_j);
   const Eigen::Map<const Eigen::Vector3d> p_b_c(ex_pose);
-  c.R_w_bi = rotationOf(pose_i);
-  c.R_w_bj = rotationOf(pose_j);
-  c.R_b_c = rotationOf(ex_pose);
+  c.rot = &pairRotations(pose_i, pose_j, ex_pose);
+  const PairRotations& r = *c.rot;
   c.P_ci = ray_i / inv_depth;
-  c.P_bi = c.R_b_c * c.P_ci + p_b_c;
-  const Eigen::Vector3d P_w = c.R_w_bi * c.P_bi + p_w_bi;
-  c.P_bj = c.R_w_bj.transpose() * (P_w - p_w_bj);
-  c.P_cj = c.R_b_c.transpose() * (c.P_bj - p_b_c);
-  if (!with_jacobian_terms) return c;
-  c.R_c_w_j = c.R_b_c.transpose() * c.R_w_bj.transpose();
-  c.R_c_ci = c.R_c_w_j * c.R_w_bi * c.R_b_c;
+  c.P_bi = r.R_b_c * c.P_ci + p_b_c;
+  const Eigen::Vector3d P_w = r.R_w_bi * c.P_bi + p_w_bi;
+  c.P_bj = r.R_w_bj.transpose() * (P_w - p_w_bj);
+  c.P_cj = r.R_b_c.transpose() * (c.P_bj - p_b_c);
   return c;
 }
 
@@ -56,27 +92,28 @@ PointChain pointChain(const double* pose_i, const double* pose_j, const double* 
 void chainJacobians(const Eigen::Matrix<double, 2, 3>& dr_dP, const PointChain& c,
                     const Eigen::Vector3d& ray_i, double inv_depth, double const* const* parameters,
                     double** jacobians) {
+  const PairRotations& r = *c.rot;
   if (jacobians[0] != nullptr) {
     Eigen::Matrix<double, 3, 6> dP;
-    dP.leftCols<3>() = c.R_c_w_j;
-    dP.rightCols<3>() = -c.R_c_w_j * c.R_w_bi * skew(c.P_bi);
+    dP.leftCols<3>() = r.R_c_w_j;
+    dP.rightCols<3>() = r.neg_R_cj_bi * skew(c.P_bi);
     ambientJacobian<2>(dr_dP * dP, parameters[0], jacobians[0]);
   }
   if (jacobians[1] != nullptr) {
     Eigen::Matrix<double, 3, 6> dP;
-    dP.leftCols<3>() = -c.R_c_w_j;
-    dP.rightCols<3>() = c.R_b_c.transpose() * skew(c.P_bj);
+    dP.leftCols<3>() = -r.R_c_w_j;
+    dP.rightCols<3>() = r.R_b_c.transpose() * skew(c.P_bj);
     ambientJacobian<2>(dr_dP * dP, parameters[1], jacobians[1]);
   }
   if (jacobians[2] != nullptr) {
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>() =
-        c.R_b_c.transpose() * (c.R_w_bj.transpose() * c.R_w_bi - Eigen::Matrix3d::Identity());
-    dP.rightCols<3>() = skew(c.P_cj) - c.R_c_ci * skew(c.P_ci);
+        r.R_b_c.transpose() * (r.R_w_bj.transpose() * r.R_w_bi - Eigen::Matrix3d::Identity());
+    dP.rightCols<3>() = skew(c.P_cj) - r.R_c_ci * skew(c.P_ci);
     ambientJacobian<2>(dr_dP * dP, parameters[2], jacobians[2]);
   }
   if (jacobians[3] != nullptr) {
-    const Eigen::Vector3d dP = -c.R_c_ci * ray_i / (inv_depth * inv_depth);
+    const Eigen::Vector3d dP = -r.R_c_ci * ray_i / (inv_depth * inv_depth);
     Eigen::Map<Eigen::Vector2d>{jacobians[3]} = dr_dP * dP;
   }
 }
@@ -131,14 +168,13 @@ ProjectionFactor::ProjectionFactor(const Eigen::Vector3d& ray_i, const Eigen::Ve
 Eigen::Vector3d ProjectionFactor::pointInCameraJ(const double* pose_i, const double* pose_j,
                                                  const double* ex_pose, double inv_depth,
                                                  const Eigen::Vector3d& ray_i) {
-  return pointChain(pose_i, pose_j, ex_pose, inv_depth, ray_i, false).P_cj;
+  return pointChain(pose_i, pose_j, ex_pose, inv_depth, ray_i).P_cj;
 }
 
 bool ProjectionFactor::Evaluate(double const* const* parameters, double* residuals,
                                 double** jacobians) const {
   const double inv_depth = parameters[3][0];
-  const PointChain c = pointChain(parameters[0], parameters[1], parameters[2], inv_depth, ray_i_,
-                                  jacobians != nullptr);
+  const PointChain c = pointChain(parameters[0], parameters[1], parameters[2], inv_depth, ray_i_);
   Eigen::Vector2d r;
   Eigen::Matrix<double, 2, 3> dr_dP;
   Eigen::Matrix<double, 2, 3>* want_dr_dP = jacobians != nullptr ? &dr_dP : nullptr;
@@ -175,8 +211,7 @@ bool ProjectionTdFactor::Evaluate(double const* const* parameters, double* resid
   const double td = parameters[4][0];
   const Eigen::Vector3d m_i = point_i_ - shiftI(td) * vel_i_;
   const Eigen::Vector3d m_j = point_j_ - shiftJ(td) * vel_j_;
-  const PointChain c =
-      pointChain(parameters[0], parameters[1], parameters[2], inv_depth, m_i, jacobians != nullptr);
+  const PointChain c = pointChain(parameters[0], parameters[1], parameters[2], inv_depth, m_i);
 
   Eigen::Vector2d r;
   Eigen::Matrix<double, 2, 3> dr_dP;
@@ -197,7 +232,7 @@ bool ProjectionTdFactor::Evaluate(double const* const* parameters, double* resid
   chainJacobians(dr_dP, c, m_i, inv_depth, parameters, jacobians);
   if (jacobians[4] != nullptr) {
     // dP_ci/dtd = -[v_i; 0] / lambda.
-    const Eigen::Vector3d dP = c.R_c_ci * (-vel_i_ / inv_depth);
+    const Eigen::Vector3d dP = c.rot->R_c_ci * (-vel_i_ / inv_depth);
     Eigen::Map<Eigen::Vector2d>{jacobians[4]} = dr_dP * dP + dr_dtd_meas;
   }
   return true;
