@@ -21,17 +21,15 @@ int tangentSizeOf(BlockKind kind, int size) {
   return kind == BlockKind::kPose ? PoseManifold::kTangentSize : size;
 }
 
-/// Ceres' Corrector (see the file comment of marginalization.h), applied in place to the
-/// residual @p r (@p rows values) and the column-major Jacobian columns that follow it
-/// (@p jacobian_cols of them, all blocks side by side).
-void robustify(const ceres::LossFunction& loss, double* r, int rows, int jacobian_cols) {
-  Eigen::Map<Eigen::VectorXd> res(r, rows);
-  double* J = r + rows;
-  const double s = res.squaredNorm();
+/// Ceres' Corrector (see the file comment of marginalization.h), applied in place.
+void robustify(const ceres::LossFunction& loss, Eigen::VectorXd* r,
+               std::vector<Eigen::MatrixXd>* jacobians) {
+  const double s = r->squaredNorm();
   double rho[3];
   loss.Evaluate(s, rho);
   if (!(rho[1] > 0.0)) {  // a loss that switches the term off here: no information
-    std::fill(r, J + static_cast<std::size_t>(rows) * jacobian_cols, 0.0);
+    r->setZero();
+    for (Eigen::MatrixXd& J : *jacobians) J.setZero();
     return;
   }
   const double sqrt_rho1 = std::sqrt(rho[1]);
@@ -45,14 +43,17 @@ void robustify(const ceres::LossFunction& loss, double* r, int rows, int jacobia
   // J <- sqrt_rho1 (J - (alpha_sq_norm r) (r^T J)), column by column in place: the products and
   // their rounding of the one-expression Eigen form, without its temporaries (this runs for
   // every visual term of the marginalized frame).
-  const Eigen::VectorXd scaled_r = alpha_sq_norm * res;
-  for (int c = 0; c < jacobian_cols; ++c) {
-    double* col = J + static_cast<std::size_t>(c) * rows;
-    double dot = 0.0;
-    for (int i = 0; i < rows; ++i) dot += r[i] * col[i];
-    for (int i = 0; i < rows; ++i) col[i] = sqrt_rho1 * (col[i] - scaled_r[i] * dot);
+  const Eigen::VectorXd scaled_r = alpha_sq_norm * (*r);
+  for (Eigen::MatrixXd& J : *jacobians) {
+    for (Eigen::Index c = 0; c < J.cols(); ++c) {
+      double dot = 0.0;
+      for (Eigen::Index i = 0; i < J.rows(); ++i) dot += (*r)[i] * J(i, c);
+      for (Eigen::Index i = 0; i < J.rows(); ++i) {
+        J(i, c) = sqrt_rho1 * (J(i, c) - scaled_r[i] * dot);
+      }
+    }
   }
-  res *= residual_scaling;
+  *r *= residual_scaling;
 }
 
 /// V diag(f(lambda)) V^T of a symmetric matrix, with f(lambda) = 1/lambda above the threshold and 0
@@ -180,6 +181,8 @@ BlockKind MarginalizationInfo::kindOf(const double* block, int size) const {
 }
 
 void MarginalizationInfo::preMarginalize() {
+  evaluated_.clear();
+  evaluated_.reserve(blocks_.size());
   x0_.clear();
   for (const double* block : order_) {
     const int size = block_size_.at(block);
@@ -188,65 +191,40 @@ void MarginalizationInfo::preMarginalize() {
     }
     x0_[block] = Eigen::Map<const Eigen::VectorXd>(block, size);
   }
-  // One allocation for every residual and tangent Jacobian (this runs for every frame, and a
-  // vector per term was most of its time).
-  std::size_t total = 0;
-  evaluated_.resize(blocks_.size());
-  for (size_t b = 0; b < blocks_.size(); ++b) {
-    const ResidualBlockInfo& info = blocks_[b];
-    const std::vector<int32_t>& sizes = info.cost_function->parameter_block_sizes();
-    int cols = 0;
-    for (size_t k = 0; k < sizes.size(); ++k) {
-      cols += tangentSizeOf(kindOf(info.parameter_blocks[k], sizes[k]), sizes[k]);
-    }
-    evaluated_[b].rows = info.cost_function->num_residuals();
-    evaluated_[b].at = total;
-    total += static_cast<std::size_t>(evaluated_[b].rows) * (1 + cols);
-  }
-  arena_.assign(total, 0.0);
   const PoseManifold manifold;
-  // Ceres writes the ambient Jacobians row-major into a reused buffer; they land column-major in
-  // the arena, pose blocks through the plus Jacobian.
-  std::vector<double> ambient;
+  // The ambient Jacobians' buffers, reused from one residual block to the next.
+  std::vector<RowMajorMatrix> ambient;
   std::vector<double*> jacobian_ptrs;
   for (size_t b = 0; b < blocks_.size(); ++b) {
     const ResidualBlockInfo& info = blocks_[b];
     const std::vector<int32_t>& sizes = info.cost_function->parameter_block_sizes();
-    const int rows = evaluated_[b].rows;
-    std::size_t ambient_total = 0;
-    for (const int32_t size : sizes) ambient_total += static_cast<std::size_t>(rows) * size;
-    if (ambient.size() < ambient_total) ambient.resize(ambient_total);
+    const int num_residuals = info.cost_function->num_residuals();
+    Evaluated e;
+    e.residual.resize(num_residuals);
+    if (ambient.size() < sizes.size()) ambient.resize(sizes.size());
     jacobian_ptrs.resize(sizes.size());
-    std::size_t a = 0;
     for (size_t k = 0; k < sizes.size(); ++k) {
-      jacobian_ptrs[k] = ambient.data() + a;
-      a += static_cast<std::size_t>(rows) * sizes[k];
+      ambient[k].resize(num_residuals, sizes[k]);
+      jacobian_ptrs[k] = ambient[k].data();
     }
-    double* residual = arena_.data() + evaluated_[b].at;
-    if (!info.cost_function->Evaluate(info.parameter_blocks.data(), residual,
+    if (!info.cost_function->Evaluate(info.parameter_blocks.data(), e.residual.data(),
                                       jacobian_ptrs.data())) {
       throw std::runtime_error("MarginalizationInfo::preMarginalize: residual block " +
                                std::to_string(b) + " failed to evaluate");
     }
-    double* tangent = residual + rows;
-    int cols = 0;
+    e.tangent_jacobians.resize(sizes.size());
     for (size_t k = 0; k < sizes.size(); ++k) {
       const double* block = info.parameter_blocks[k];
-      const Eigen::Map<const RowMajorMatrix> J_ambient(jacobian_ptrs[k], rows, sizes[k]);
       if (kindOf(block, sizes[k]) == BlockKind::kPose) {
         Eigen::Matrix<double, 7, 6, Eigen::RowMajor> plus;
         manifold.PlusJacobian(block, plus.data());
-        Eigen::Map<Eigen::MatrixXd>(tangent, rows, PoseManifold::kTangentSize).noalias() =
-            J_ambient * plus;
-        tangent += static_cast<std::size_t>(rows) * PoseManifold::kTangentSize;
-        cols += PoseManifold::kTangentSize;
+        e.tangent_jacobians[k] = ambient[k] * plus;
       } else {
-        Eigen::Map<Eigen::MatrixXd>(tangent, rows, sizes[k]) = J_ambient;
-        tangent += static_cast<std::size_t>(rows) * sizes[k];
-        cols += sizes[k];
+        e.tangent_jacobians[k] = ambient[k];
       }
     }
-    if (info.loss_function) robustify(*info.loss_function, residual, rows, cols);
+    if (info.loss_function) robustify(*info.loss_function, &e.residual, &e.tangent_jacobians);
+    evaluated_.push_back(std::move(e));
   }
   linearized_ = true;
 }
@@ -310,32 +288,21 @@ MarginalizationPrior MarginalizationInfo::marginalize() const {
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(total, total);
   Eigen::VectorXd b = Eigen::VectorXd::Zero(total);
   std::vector<int> block_offset;  // of the residual block's parameter blocks, looked up once
-  std::vector<const double*> block_jacobian;  // where each parameter block's Jacobian starts
-  std::vector<int> block_cols;
   for (size_t i = 0; i < blocks_.size(); ++i) {
     const ResidualBlockInfo& info = blocks_[i];
     const Evaluated& e = evaluated_[i];
-    const std::size_t nb = info.parameter_blocks.size();
-    block_offset.resize(nb);
-    block_jacobian.resize(nb);
-    block_cols.resize(nb);
-    const double* at = arena_.data() + e.at + e.rows;
-    const std::vector<int32_t>& sizes = info.cost_function->parameter_block_sizes();
-    for (size_t k = 0; k < nb; ++k) {
+    block_offset.resize(info.parameter_blocks.size());
+    for (size_t k = 0; k < info.parameter_blocks.size(); ++k) {
       block_offset[k] = offset.at(info.parameter_blocks[k]);
-      block_cols[k] = tangentSizeOf(kindOf(info.parameter_blocks[k], sizes[k]), sizes[k]);
-      block_jacobian[k] = at;
-      at += static_cast<std::size_t>(e.rows) * block_cols[k];
     }
-    const Eigen::Map<const Eigen::VectorXd> residual(arena_.data() + e.at, e.rows);
-    for (size_t k = 0; k < nb; ++k) {
-      const Eigen::Map<const Eigen::MatrixXd> Jk(block_jacobian[k], e.rows, block_cols[k]);
+    for (size_t k = 0; k < info.parameter_blocks.size(); ++k) {
+      const Eigen::MatrixXd& Jk = e.tangent_jacobians[k];
       const int ok = block_offset[k];
-      b.segment(ok, Jk.cols()).noalias() -= Jk.transpose() * residual;
-      for (size_t l = 0; l < nb; ++l) {
+      b.segment(ok, Jk.cols()).noalias() -= Jk.transpose() * e.residual;
+      for (size_t l = 0; l < info.parameter_blocks.size(); ++l) {
         const int ol = block_offset[l];
         if (ol < ok) continue;
-        const Eigen::Map<const Eigen::MatrixXd> Jl(block_jacobian[l], e.rows, block_cols[l]);
+        const Eigen::MatrixXd& Jl = e.tangent_jacobians[l];
         H.block(ok, ol, Jk.cols(), Jl.cols()).noalias() += Jk.transpose() * Jl;
       }
     }

@@ -150,11 +150,9 @@ class MarginalizationInfo {
   size_t numResidualBlocks() const { return blocks_.size(); }
 
  private:
-  /// Where one residual block's linearization sits in arena_: its residual (rows values), then
-  /// its tangent Jacobians, column-major rows x tangent size, one per parameter block in order.
   struct Evaluated {
-    int rows = 0;
-    std::size_t at = 0;
+    Eigen::VectorXd residual;
+    std::vector<Eigen::MatrixXd> tangent_jacobians;  // per parameter block
   };
 
   BlockKind kindOf(const double* block, int size) const;
@@ -163,7 +161,6 @@ class MarginalizationInfo {
   std::vector<ResidualBlockInfo> blocks_;
   std::unordered_map<const double*, BlockKind> kind_override_;
   std::vector<Evaluated> evaluated_;
-  std::vector<double> arena_;  // all residuals and tangent Jacobians, one allocation
   std::vector<const double*> order_;  // unique blocks in order of first appearance
   std::unordered_map<const double*, int> block_size_;
   std::unordered_map<const double*, Eigen::VectorXd> x0_;
