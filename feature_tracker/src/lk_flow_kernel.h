@@ -118,6 +118,12 @@ inline void readBlock(const LkLevelView& v, bool next, int x0, int y0, int w, in
   }
 }
 
+/// OpenCV's bound on a window whose integer top-left corner is (x, y): lost when more than a
+/// window outside the level, or past its last column or row.
+inline bool windowOutside(const LkLevelView& v, int win, int x, int y) {
+  return x < -win || x >= v.cols || y < -win || y >= v.rows;
+}
+
 /// One point through every level; see lk_flow.h. Returns the status.
 inline bool trackPointImpl(const LkLevelView* levels, const LkKernelParams& p, float prev_x,
                            float prev_y, float* out_x, float* out_y) {
@@ -125,6 +131,7 @@ inline bool trackPointImpl(const LkLevelView* levels, const LkKernelParams& p, f
   const int groups = (win + kLanes - 1) / kLanes;  // lane groups per window row
   const float half = 0.5f * static_cast<float>(win - 1);
   Lanes lane_valid;  // 1 for the window's columns, 0 for the padding lanes of the last group
+  for (int l = 0; l < kLanes; ++l) lane_valid[l] = l < win - (groups - 1) * kLanes ? 1.0f : 0.0f;
   alignas(32) float raw[kMaxRows * kRow];       // previous image around the window, +-1
   alignas(32) float gx[(kLkMaxWindow + 1) * kRow];  // Scharr x on the window's integer grid
   alignas(32) float gy[(kLkMaxWindow + 1) * kRow];
@@ -147,7 +154,7 @@ inline bool trackPointImpl(const LkLevelView* levels, const LkKernelParams& p, f
     }
     const float px = prev_x * scale - half, py = prev_y * scale - half;
     const int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
-    if (ix < -win || ix >= v.cols || iy < -win || iy >= v.rows) {
+    if (windowOutside(v, win, ix, iy)) {
       if (level == 0) status = false;
       continue;
     }
@@ -178,8 +185,6 @@ inline bool trackPointImpl(const LkLevelView* levels, const LkKernelParams& p, f
         }
       }
     }
-    for (int l = 0; l < kLanes; ++l) lane_valid[l] = 1.0f;
-    for (int l = win - (groups - 1) * kLanes; l < kLanes; ++l) lane_valid[l] = 0.0f;
 
     // The window of the previous image and G.
     {
@@ -227,7 +232,7 @@ inline bool trackPointImpl(const LkLevelView* levels, const LkKernelParams& p, f
       bool have_grid = false;
       for (int it = 0; it < p.max_iterations; ++it) {
         const int jx = static_cast<int>(std::floor(nx)), jy = static_cast<int>(std::floor(ny));
-        if (jx < -win || jx >= v.cols || jy < -win || jy >= v.rows) {
+        if (windowOutside(v, win, jx, jy)) {
           if (level == 0) status = false;
           break;
         }

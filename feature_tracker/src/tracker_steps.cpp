@@ -39,8 +39,6 @@ std::vector<std::uint8_t> trackKlt(const std::vector<cv::Mat>& prev_pyramid,
                                    const std::vector<cv::Point2f>& prev_px,
                                    std::vector<cv::Point2f>* next_px, const KltOptions& options) {
   std::vector<std::uint8_t> status;
-  next_px->clear();
-  if (prev_px.empty()) return status;
   LkFlowOptions lk;
   lk.window_px = options.window_px;
   lk.max_level = options.pyramid_levels;

@@ -215,16 +215,19 @@ bool ProjectionTdFactor::Evaluate(double const* const* parameters, double* resid
 
   Eigen::Vector2d r;
   Eigen::Matrix<double, 2, 3> dr_dP;
-  Eigen::Vector2d dr_dtd_meas;  // the measurement's part of dr/dtd
+  Eigen::Matrix<double, 2, 3>* want_dr_dP = jacobians != nullptr ? &dr_dP : nullptr;
+  Eigen::Vector2d dr_dtd_meas;  // the measurement's part of dr/dtd (Jacobians only)
   if (model_ == VisualResidualModel::kUnitSphere) {
     const double m_norm = m_j.norm();
     const Eigen::Vector3d u_j = m_j / m_norm;
-    sphereResidual(c.P_cj, u_j, basis_j_, sqrt_info_, &r, &dr_dP);
+    sphereResidual(c.P_cj, u_j, basis_j_, sqrt_info_, &r, want_dr_dP);
     // r = s B^T (n - u_j(td)), du_j/dtd = -(I - u u^T) v_j / |m_j|.
-    dr_dtd_meas = sqrt_info_ * basis_j_.transpose() *
-                  ((Eigen::Matrix3d::Identity() - u_j * u_j.transpose()) * vel_j_) / m_norm;
+    if (jacobians != nullptr) {
+      dr_dtd_meas = sqrt_info_ * basis_j_.transpose() *
+                    ((Eigen::Matrix3d::Identity() - u_j * u_j.transpose()) * vel_j_) / m_norm;
+    }
   } else {
-    planeResidual(c.P_cj, m_j.head<2>(), sqrt_info_, &r, &dr_dP);
+    planeResidual(c.P_cj, m_j.head<2>(), sqrt_info_, &r, want_dr_dP);
     dr_dtd_meas = sqrt_info_ * vel_j_.head<2>();
   }
   Eigen::Map<Eigen::Vector2d>{residuals} = r;
