@@ -17,7 +17,7 @@ void usage(std::ostream& os) {
   os << "usage: vins_run --config <config.yaml> --dataset <folder holding mav0/, or a .bag> "
         "[--out <dir>]\n"
         "       [--no-progress] [--solver-time-limit] [--covariance] [--vocabulary FILE]\n"
-        "       [--save-map] [--opencv-threads N]\n"
+        "       [--save-map] [--opencv-threads N] [--window-solver own|ceres]\n"
         "  A bag (ROS builds only) is read on the config's image_topic and imu_topic.\n"
         "  Writes <dir>/vins_result_no_loop.csv (t_ns,p,q,v per frame), summary.json and, when the\n"
         "  extrinsic is estimated, extrinsic_parameter.csv. --out overrides output_path.\n"
@@ -33,7 +33,9 @@ void usage(std::ostream& os) {
         "  --save-map (loop_closure 1) saves the pose graph to pose_graph_save_path at the end,\n"
         "  replacing a map there (the node's ~save_map service); without it nothing is saved.\n"
         "  --opencv-threads N: OpenCV's worker threads during the run (default 1: one core, as\n"
-        "  the per-module table reports; 0: OpenCV's default, which adds CPU time).\n";
+        "  the per-module table reports; 0: OpenCV's default, which adds CPU time).\n"
+        "  --window-solver: the window's solver, ours (default) or Ceres' DENSE_SCHUR dogleg as\n"
+        "  the original (the same factors; for comparisons).\n";
 }
 
 }  // namespace
@@ -80,6 +82,13 @@ int main(int argc, char** argv) {
         std::cerr << "vins_run: --opencv-threads takes an integer >= 0, got '" << v << "'\n";
         return 2;
       }
+    } else if (a == "--window-solver") {
+      const std::string v = value();
+      if (v != "own" && v != "ceres") {
+        std::cerr << "vins_run: --window-solver takes own or ceres, got '" << v << "'\n";
+        return 2;
+      }
+      options.ceres_window_solver = v == "ceres";
     } else if (a.find(":=") != std::string::npos) {
       continue;  // ROS remappings from rosrun/roslaunch
     } else {

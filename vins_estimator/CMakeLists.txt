@@ -9,6 +9,7 @@ add_library(vins_estimator
   src/frame_consistency.cpp
   src/estimator_init.cpp
   src/window_optimizer.cpp
+  src/window_solver.cpp
   src/relocalization.cpp
   src/preintegration.cpp
   src/imu_factor.cpp

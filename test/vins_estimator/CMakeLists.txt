@@ -10,6 +10,9 @@ vins_add_gtest(vins_estimator_projection_test SOURCES test_projection_factor.cpp
   LIBS vins_estimator)
 vins_add_gtest(vins_estimator_marginalization_test SOURCES test_marginalization.cpp
   LIBS vins_estimator)
+# The window's own solver against Ceres, and the factors' solver faces.
+vins_add_gtest(vins_estimator_window_solver_test SOURCES test_window_solver.cpp
+  LIBS vins_estimator)
 vins_add_gtest(vins_estimator_feature_manager_test SOURCES test_feature_manager.cpp
   test_frame_consistency.cpp
   LIBS vins_estimator)

@@ -184,8 +184,10 @@ TEST(EstimatorRecovery, TenMetrePositionJumpInTheImu) {
   // +20 m/s^2 on the accelerometer's x axis for 1 s: 10 m of phantom displacement (an IMU that
   // reports a jump). The prediction gate catches it (the original's checks: the position jumps). The first
   // new window still holds the fault's last samples: its alignment passes, but its first solve
-  // leaves that IMU term far off (kImuInconsistent), so it is refused, and the next window,
-  // clean, initializes (without the gate tracking went on from the corrupted window: 1.2 m ATE).
+  // either leaves that IMU term far off (Ceres: chi2 1140) or fits it and leaves 62 % of the
+  // visual terms beyond 3 sigma (WindowSolver, which gets further in its 8 iterations), both
+  // kImuInconsistent, so it is refused, and the next window, clean, initializes (without the
+  // gate tracking went on from the corrupted window: 1.2 m ATE).
   vins_test::SimRunOptions o;
   o.duration_s = 14.0;
   const int64_t t0 = vins::sim::kPresetStartNs + 5 * kSecond, t1 = t0 + kSecond;
@@ -205,6 +207,24 @@ TEST(EstimatorRecovery, TenMetrePositionJumpInTheImu) {
   expectRecovery(r, t0, first, 0.0, at(t1) - at(t0) + 3.0);
   ASSERT_GE(r.initializations.size(), 2u);
   EXPECT_GE(r.initializations[1].rejection_counts.count(InitRejection::kImuInconsistent), 1u);
+  // The window that initializes is clean: it starts after the fault (1 s windows).
+  const double clean_from_s = at(t1) + 1.0;
+  EXPECT_GE(at(r.initializations[1].t_ns), clean_from_s);
+
+  // Negative control: without the visual half of the gate the own solver's first solve fits the
+  // faulty term (IMU chi2 14), and a window still holding fault samples is taken (6.9 s;
+  // tracking from it went 17 m off, against 0.04 m above).
+  EstimatorOptions imu_only;
+  imu_only.max_init_visual_outlier_fraction = 0.0;
+  const vins_test::SimRunResult c =
+      vins_test::runOnSimulation(vins_test::simEstimatorParams(), imu_only, o);
+  printRun(c, "10 m IMU position jump, IMU half of the gate only");
+  ASSERT_GE(c.initializations.size(), 2u);
+  EXPECT_LT(at(c.initializations[1].t_ns), clean_from_s);
+  std::size_t n = 0;
+  const double ate_control = ateFrom(c, c.initializations[1].t_ns, &n);
+  std::cout << "  control, after its second initialization: " << n << " frames, ATE "
+            << ate_control << " m\n";
 }
 
 TEST(EstimatorRecovery, BurstOfGarbageFeatures) {

@@ -182,14 +182,25 @@ void Estimator::processFrame(const tracker::FeatureFrame& frame, const std::vect
       if (ok) {
         status_ = Status::kTracking;
         init_frames_.clear();
+        measure_visual_consistency_ = true;
         solveOdometry();
-        if (options_.max_init_imu_chi2 > 0.0 && last_max_imu_chi2_ > options_.max_init_imu_chi2) {
+        measure_visual_consistency_ = false;
+        const bool imu_off =
+            options_.max_init_imu_chi2 > 0.0 && last_max_imu_chi2_ > options_.max_init_imu_chi2;
+        const bool visual_off = options_.max_init_visual_outlier_fraction > 0.0 &&
+                                last_visual_outlier_fraction_ >
+                                    options_.max_init_visual_outlier_fraction;
+        if (imu_off || visual_off) {
           // The aligned window does not survive its first solve: start over, keeping the tries.
-          std::cerr << "vins_estimator: initialization rejected after the first solve: an IMU "
-                       "term keeps a squared residual of "
-                    << last_max_imu_chi2_ << " (the IMU disagrees with the images)\n";
+          std::cerr << "vins_estimator: initialization rejected after the first solve: "
+                    << (imu_off ? "an IMU term keeps a squared residual of " +
+                                      std::to_string(last_max_imu_chi2_)
+                                : std::to_string(100.0 * last_visual_outlier_fraction_) +
+                                      " % of the visual terms end beyond 3 sigma")
+                    << " (the IMU disagrees with the images)\n";
           rejectInit(InitRejection::kImuInconsistent,
-                     "max IMU chi2 " + std::to_string(last_max_imu_chi2_));
+                     "max IMU chi2 " + std::to_string(last_max_imu_chi2_) + ", visual outliers " +
+                         std::to_string(last_visual_outlier_fraction_));
           InitializationReport tries = std::move(pending_init_);
           reset();
           pending_init_ = std::move(tries);

@@ -163,3 +163,25 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals,
 }
 
 }  // namespace vins::estimator
+
+namespace vins::estimator {
+
+bool ImuFactor::evaluateWithTangentJacobians(double const* const* parameters, double* residuals,
+                                             double** tangent_jacobians) const {
+  Vector15d r;
+  Eigen::Matrix<double, 15, 6> J0, J2;
+  Eigen::Matrix<double, 15, 9> J1, J3;
+  double** out = tangent_jacobians;
+  const bool want = out != nullptr;
+  evaluateTangent(parameters, &r, want && out[0] ? &J0 : nullptr, want && out[1] ? &J1 : nullptr,
+                  want && out[2] ? &J2 : nullptr, want && out[3] ? &J3 : nullptr);
+  Eigen::Map<Vector15d>{residuals} = sqrt_info_ * r;
+  if (!want) return true;
+  if (out[0] != nullptr) Eigen::Map<Eigen::Matrix<double, 15, 6, Eigen::RowMajor>>{out[0]} = sqrt_info_ * J0;
+  if (out[1] != nullptr) Eigen::Map<Eigen::Matrix<double, 15, 9, Eigen::RowMajor>>{out[1]} = sqrt_info_ * J1;
+  if (out[2] != nullptr) Eigen::Map<Eigen::Matrix<double, 15, 6, Eigen::RowMajor>>{out[2]} = sqrt_info_ * J2;
+  if (out[3] != nullptr) Eigen::Map<Eigen::Matrix<double, 15, 9, Eigen::RowMajor>>{out[3]} = sqrt_info_ * J3;
+  return true;
+}
+
+}  // namespace vins::estimator

@@ -10,12 +10,35 @@
 #include <utility>
 
 #include "vins/estimator/pose_manifold.h"
+#include "vins/estimator/solver_terms.h"
 
 namespace vins::estimator {
 
 namespace {
 
 using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// H.block(r, c) += A^T B for the column-major m x a and m x b Jacobians, with fixed sizes for
+/// the factors' common shapes (visual 2 x {6, 1}, IMU 15 x {6, 9}): Eigen's dynamic-size lazy
+/// product is several times slower at these sizes.
+template <int M, int A, int B>
+bool addAtBFixed(const Eigen::MatrixXd& Ja, const Eigen::MatrixXd& Jb, Eigen::MatrixXd* H, int r,
+                 int c) {
+  if (Ja.rows() != M || Ja.cols() != A || Jb.cols() != B) return false;
+  H->block<A, B>(r, c).noalias() += Eigen::Map<const Eigen::Matrix<double, M, A>>(Ja.data()).transpose() *
+                                    Eigen::Map<const Eigen::Matrix<double, M, B>>(Jb.data());
+  return true;
+}
+
+void addAtB(const Eigen::MatrixXd& Ja, const Eigen::MatrixXd& Jb, Eigen::MatrixXd* H, int r, int c) {
+  if (addAtBFixed<2, 6, 6>(Ja, Jb, H, r, c) || addAtBFixed<2, 6, 1>(Ja, Jb, H, r, c) ||
+      addAtBFixed<2, 1, 6>(Ja, Jb, H, r, c) || addAtBFixed<2, 1, 1>(Ja, Jb, H, r, c) ||
+      addAtBFixed<15, 6, 6>(Ja, Jb, H, r, c) || addAtBFixed<15, 6, 9>(Ja, Jb, H, r, c) ||
+      addAtBFixed<15, 9, 6>(Ja, Jb, H, r, c) || addAtBFixed<15, 9, 9>(Ja, Jb, H, r, c)) {
+    return;
+  }
+  H->block(r, c, Ja.cols(), Jb.cols()).noalias() += Ja.transpose() * Jb;
+}
 
 int tangentSizeOf(BlockKind kind, int size) {
   return kind == BlockKind::kPose ? PoseManifold::kTangentSize : size;
@@ -200,7 +223,53 @@ void MarginalizationInfo::preMarginalize() {
     const std::vector<int32_t>& sizes = info.cost_function->parameter_block_sizes();
     const int num_residuals = info.cost_function->num_residuals();
     Evaluated e;
+    // The factor's tangent faces (solver_terms.h) hold for the VINS pose convention: usable when
+    // every 7-block here is a pose and every pose a 7-block.
+    bool vins_kinds = true;
+    for (size_t k = 0; k < sizes.size(); ++k) {
+      const bool pose = kindOf(info.parameter_blocks[k], sizes[k]) == BlockKind::kPose;
+      vins_kinds = vins_kinds && pose == (sizes[k] == PoseManifold::kAmbientSize);
+    }
+    const auto* normal = vins_kinds && !info.loss_function
+                             ? dynamic_cast<const NormalEquationSource*>(info.cost_function.get())
+                             : nullptr;
+    if (normal != nullptr) {
+      double cost = 0.0;
+      if (!normal->normalEquations(info.parameter_blocks.data(), &e.JtJ, &e.Jtr, &cost)) {
+        throw std::runtime_error("MarginalizationInfo::preMarginalize: residual block " +
+                                 std::to_string(b) + " failed to evaluate");
+      }
+      e.dense = true;
+      int local = 0;
+      for (size_t k = 0; k < sizes.size(); ++k) {
+        e.local_offset.push_back(local);
+        local += tangentSizeOf(kindOf(info.parameter_blocks[k], sizes[k]), sizes[k]);
+      }
+      evaluated_.push_back(std::move(e));
+      continue;
+    }
+    const auto* direct =
+        vins_kinds ? dynamic_cast<const TangentJacobianSource*>(info.cost_function.get()) : nullptr;
     e.residual.resize(num_residuals);
+    if (direct != nullptr) {
+      std::vector<RowMajorMatrix> tangent(sizes.size());
+      for (size_t k = 0; k < sizes.size(); ++k) {
+        tangent[k].resize(num_residuals,
+                          tangentSizeOf(kindOf(info.parameter_blocks[k], sizes[k]), sizes[k]));
+        jacobian_ptrs.resize(sizes.size());
+        jacobian_ptrs[k] = tangent[k].data();
+      }
+      if (!direct->evaluateWithTangentJacobians(info.parameter_blocks.data(), e.residual.data(),
+                                                jacobian_ptrs.data())) {
+        throw std::runtime_error("MarginalizationInfo::preMarginalize: residual block " +
+                                 std::to_string(b) + " failed to evaluate");
+      }
+      e.tangent_jacobians.resize(sizes.size());
+      for (size_t k = 0; k < sizes.size(); ++k) e.tangent_jacobians[k] = tangent[k];
+      if (info.loss_function) robustify(*info.loss_function, &e.residual, &e.tangent_jacobians);
+      evaluated_.push_back(std::move(e));
+      continue;
+    }
     if (ambient.size() < sizes.size()) ambient.resize(sizes.size());
     jacobian_ptrs.resize(sizes.size());
     for (size_t k = 0; k < sizes.size(); ++k) {
@@ -295,6 +364,24 @@ MarginalizationPrior MarginalizationInfo::marginalize() const {
     for (size_t k = 0; k < info.parameter_blocks.size(); ++k) {
       block_offset[k] = offset.at(info.parameter_blocks[k]);
     }
+    if (e.dense) {
+      for (size_t k = 0; k < info.parameter_blocks.size(); ++k) {
+        const int ok = block_offset[k];
+        const int tk = static_cast<int>(
+            (k + 1 < e.local_offset.size() ? e.local_offset[k + 1] : e.Jtr.size()) -
+            e.local_offset[k]);
+        b.segment(ok, tk) -= e.Jtr.segment(e.local_offset[k], tk);
+        for (size_t l = 0; l < info.parameter_blocks.size(); ++l) {
+          const int ol = block_offset[l];
+          if (ol < ok) continue;
+          const int tl = static_cast<int>(
+              (l + 1 < e.local_offset.size() ? e.local_offset[l + 1] : e.Jtr.size()) -
+              e.local_offset[l]);
+          H.block(ok, ol, tk, tl) += e.JtJ.block(e.local_offset[k], e.local_offset[l], tk, tl);
+        }
+      }
+      continue;
+    }
     for (size_t k = 0; k < info.parameter_blocks.size(); ++k) {
       const Eigen::MatrixXd& Jk = e.tangent_jacobians[k];
       const int ok = block_offset[k];
@@ -302,8 +389,7 @@ MarginalizationPrior MarginalizationInfo::marginalize() const {
       for (size_t l = 0; l < info.parameter_blocks.size(); ++l) {
         const int ol = block_offset[l];
         if (ol < ok) continue;
-        const Eigen::MatrixXd& Jl = e.tangent_jacobians[l];
-        H.block(ok, ol, Jk.cols(), Jl.cols()).noalias() += Jk.transpose() * Jl;
+        addAtB(Jk, e.tangent_jacobians[l], &H, ok, ol);
       }
     }
   }
@@ -375,6 +461,16 @@ MarginalizationPrior MarginalizationInfo::marginalize() const {
     const double sqrt_d = std::sqrt(D[rows[i]]);
     prior.J.row(i) = sqrt_d * Lt_P.row(rows[i]);
     prior.r[i] = -y[rows[i]] / sqrt_d;
+  }
+  // J*^T J* for the window solver: H* = sum_k D_k (L^T P)_k^T (L^T P)_k over all pivots, less
+  // the dropped pivots' terms (a few, the window's unobservable directions).
+  prior.JtJ = 0.5 * (H_star + H_star.transpose());
+  for (int k = 0, next = 0; k < n; ++k) {
+    if (next < rank && rows[static_cast<std::size_t>(next)] == k) {
+      ++next;
+      continue;
+    }
+    prior.JtJ.noalias() -= D[k] * Lt_P.row(k).transpose() * Lt_P.row(k);
   }
   return prior;
 }

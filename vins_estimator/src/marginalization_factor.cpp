@@ -1,7 +1,10 @@
 #include "vins/estimator/marginalization_factor.h"
 
+#include "vins/estimator/pose_manifold.h"
+
 #include <Eigen/Geometry>
 #include <cmath>
+#include <vector>
 #include <stdexcept>
 #include <utility>
 
@@ -67,6 +70,52 @@ bool MarginalizationFactor::Evaluate(double const* const* parameters, double* re
     } else {
       out = J_k;
     }
+  }
+  return true;
+}
+
+bool MarginalizationFactor::normalEquations(double const* const* parameters, Eigen::MatrixXd* H,
+                                            Eigen::VectorXd* g, double* cost) const {
+  const MarginalizationPrior& p = *prior_;
+  Eigen::VectorXd dx;
+  if (!p.delta(parameters, &dx)) return false;
+  const Eigen::VectorXd r = p.r + p.J * dx;
+  *cost = 0.5 * r.squaredNorm();
+  const Eigen::VectorXd Jr = p.J.transpose() * r;
+  const Eigen::MatrixXd* JtJ = &p.JtJ;
+  Eigen::MatrixXd local;
+  if (p.JtJ.rows() != p.J.cols()) {  // a prior built without it
+    local = p.J.transpose() * p.J;
+    JtJ = &local;
+  }
+  // M_k = d Minus(x_k, x0_k) / d x_k * PlusJacobian(x_k) for poses.
+  const std::size_t n = p.parameter_blocks.size();
+  std::vector<Eigen::Matrix<double, 6, 6>> M(n);
+  const PoseManifold manifold;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (p.kinds[k] != BlockKind::kPose) continue;
+    const Eigen::Quaterniond rel =
+        Eigen::Map<const Eigen::Quaterniond>(p.linearization_points[k].data() + 3).conjugate() *
+        Eigen::Map<const Eigen::Quaterniond>(parameters[k] + 3);
+    if (std::abs(rel.w()) < 1e-12) return false;
+    Eigen::Matrix<double, 7, 6, Eigen::RowMajor> plus;
+    manifold.PlusJacobian(parameters[k], plus.data());
+    M[k] = poseMinusJacobianAt(parameters[k], p.linearization_points[k].data()) * plus;
+  }
+  // H = M^T JtJ M and g = M^T J^T r with M block diagonal: the pose blocks' columns, then
+  // their rows, are turned by their 6x6 M_k (the other blocks have M_k = I).
+  *H = *JtJ;
+  *g = Jr;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (p.kinds[k] != BlockKind::kPose) continue;
+    const int o = p.tangent_offsets[k];
+    H->middleCols<6>(o) = (H->middleCols<6>(o) * M[k]).eval();
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (p.kinds[k] != BlockKind::kPose) continue;
+    const int o = p.tangent_offsets[k];
+    H->middleRows<6>(o) = (M[k].transpose() * H->middleRows<6>(o)).eval();
+    g->segment<6>(o) = (M[k].transpose() * g->segment<6>(o)).eval();
   }
   return true;
 }

@@ -87,8 +87,21 @@ PointChain pointChain(const double* pose_i, const double* pose_j, const double* 
   return c;
 }
 
-/// Fills the requested ambient Jacobians of the first four blocks (pose_i, pose_j, extrinsic,
-/// inverse depth) from dr/dP_cj and the chain.
+/// A pose Jacobian given with respect to the tangent: in place (kTangent) or as Ceres' ambient
+/// 7 columns.
+template <bool kTangent>
+void writePoseJacobian(const Eigen::Matrix<double, 2, 6>& J_tangent, const double* pose,
+                       double* out) {
+  if constexpr (kTangent) {
+    Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>{out} = J_tangent;
+  } else {
+    ambientJacobian<2>(J_tangent, pose, out);
+  }
+}
+
+/// Fills the requested Jacobians of the first four blocks (pose_i, pose_j, extrinsic, inverse
+/// depth) from dr/dP_cj and the chain: tangent (kTangent) or ambient pose Jacobians.
+template <bool kTangent>
 void chainJacobians(const Eigen::Matrix<double, 2, 3>& dr_dP, const PointChain& c,
                     const Eigen::Vector3d& ray_i, double inv_depth, double const* const* parameters,
                     double** jacobians) {
@@ -97,20 +110,20 @@ void chainJacobians(const Eigen::Matrix<double, 2, 3>& dr_dP, const PointChain& 
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>() = r.R_c_w_j;
     dP.rightCols<3>() = r.neg_R_cj_bi * skew(c.P_bi);
-    ambientJacobian<2>(dr_dP * dP, parameters[0], jacobians[0]);
+    writePoseJacobian<kTangent>(dr_dP * dP, parameters[0], jacobians[0]);
   }
   if (jacobians[1] != nullptr) {
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>() = -r.R_c_w_j;
     dP.rightCols<3>() = r.R_b_c.transpose() * skew(c.P_bj);
-    ambientJacobian<2>(dr_dP * dP, parameters[1], jacobians[1]);
+    writePoseJacobian<kTangent>(dr_dP * dP, parameters[1], jacobians[1]);
   }
   if (jacobians[2] != nullptr) {
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>() =
         r.R_b_c.transpose() * (r.R_w_bj.transpose() * r.R_w_bi - Eigen::Matrix3d::Identity());
     dP.rightCols<3>() = skew(c.P_cj) - r.R_c_ci * skew(c.P_ci);
-    ambientJacobian<2>(dr_dP * dP, parameters[2], jacobians[2]);
+    writePoseJacobian<kTangent>(dr_dP * dP, parameters[2], jacobians[2]);
   }
   if (jacobians[3] != nullptr) {
     const Eigen::Vector3d dP = -r.R_c_ci * ray_i / (inv_depth * inv_depth);
@@ -173,6 +186,18 @@ Eigen::Vector3d ProjectionFactor::pointInCameraJ(const double* pose_i, const dou
 
 bool ProjectionFactor::Evaluate(double const* const* parameters, double* residuals,
                                 double** jacobians) const {
+  return evaluate<false>(parameters, residuals, jacobians);
+}
+
+bool ProjectionFactor::evaluateWithTangentJacobians(double const* const* parameters,
+                                                    double* residuals,
+                                                    double** tangent_jacobians) const {
+  return evaluate<true>(parameters, residuals, tangent_jacobians);
+}
+
+template <bool kTangent>
+bool ProjectionFactor::evaluate(double const* const* parameters, double* residuals,
+                                double** jacobians) const {
   const double inv_depth = parameters[3][0];
   const PointChain c = pointChain(parameters[0], parameters[1], parameters[2], inv_depth, ray_i_);
   Eigen::Vector2d r;
@@ -184,7 +209,9 @@ bool ProjectionFactor::Evaluate(double const* const* parameters, double* residua
     planeResidual(c.P_cj, meas_j_.head<2>(), sqrt_info_, &r, want_dr_dP);
   }
   Eigen::Map<Eigen::Vector2d>{residuals} = r;
-  if (jacobians != nullptr) chainJacobians(dr_dP, c, ray_i_, inv_depth, parameters, jacobians);
+  if (jacobians != nullptr) {
+    chainJacobians<kTangent>(dr_dP, c, ray_i_, inv_depth, parameters, jacobians);
+  }
   return true;
 }
 
@@ -206,6 +233,18 @@ ProjectionTdFactor::ProjectionTdFactor(const TimedObservation& obs_i, const Time
       sqrt_info_(sqrt_info) {}
 
 bool ProjectionTdFactor::Evaluate(double const* const* parameters, double* residuals,
+                                  double** jacobians) const {
+  return evaluate<false>(parameters, residuals, jacobians);
+}
+
+bool ProjectionTdFactor::evaluateWithTangentJacobians(double const* const* parameters,
+                                                      double* residuals,
+                                                      double** tangent_jacobians) const {
+  return evaluate<true>(parameters, residuals, tangent_jacobians);
+}
+
+template <bool kTangent>
+bool ProjectionTdFactor::evaluate(double const* const* parameters, double* residuals,
                                   double** jacobians) const {
   const double inv_depth = parameters[3][0];
   const double td = parameters[4][0];
@@ -232,7 +271,7 @@ bool ProjectionTdFactor::Evaluate(double const* const* parameters, double* resid
   }
   Eigen::Map<Eigen::Vector2d>{residuals} = r;
   if (jacobians == nullptr) return true;
-  chainJacobians(dr_dP, c, m_i, inv_depth, parameters, jacobians);
+  chainJacobians<kTangent>(dr_dP, c, m_i, inv_depth, parameters, jacobians);
   if (jacobians[4] != nullptr) {
     // dP_ci/dtd = -[v_i; 0] / lambda.
     const Eigen::Vector3d dP = c.rot->R_c_ci * (-vel_i_ / inv_depth);

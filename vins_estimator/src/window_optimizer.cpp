@@ -16,6 +16,7 @@
 #include "vins/estimator/marginalization_factor.h"
 #include "vins/estimator/pose_manifold.h"
 #include "vins/estimator/projection_factor.h"
+#include "vins/estimator/window_solver.h"
 
 namespace vins::estimator {
 
@@ -30,11 +31,6 @@ void poseToArray(const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double* out
   out[4] = q.y();
   out[5] = q.z();
   out[6] = q.w();
-}
-
-/// True when parameter block @p b is one of the inverse depths in @p depths.
-bool isDepthBlock(const std::vector<double>& depths, const double* b) {
-  return b >= depths.data() && b < depths.data() + depths.size();
 }
 
 Eigen::Matrix3d rotationOf(const double* pose) {
@@ -113,7 +109,7 @@ void Estimator::fromParameterBlocks() {
   }
 }
 
-int Estimator::addRelocalizationTerms(ceres::Problem* problem, ceres::LossFunction* loss,
+int Estimator::addRelocalizationTerms(WindowProblem* problem, const ceres::LossFunction* loss,
                                       std::vector<std::shared_ptr<const ceres::CostFunction>>* keep) {
   relo_terms_ = 0;
   if (!pending_relo_) return -1;
@@ -156,16 +152,16 @@ int Estimator::addRelocalizationTerms(ceres::Problem* problem, ceres::LossFuncti
   }
   // Started at the query frame's pose (the loop's two views are close), left free.
   para_relo_pose_ = para_pose_[static_cast<std::size_t>(slot)];
-  problem->AddParameterBlock(para_relo_pose_.data(), 7, const_cast<PoseManifold*>(&poseManifold()));
+  problem->addStateBlock(para_relo_pose_.data(), 7, &poseManifold());
   const double sqrt_info = params_.focal_length_px / 1.5;
   for (const Term& term : terms) {
     auto factor = std::make_shared<ProjectionFactor>(
         term.track->observations.front().xyz, Eigen::Vector3d(term.old.x(), term.old.y(), 1.0),
         VisualResidualModel::kUnitSphere, sqrt_info);
     keep->push_back(factor);
-    problem->AddResidualBlock(const_cast<ProjectionFactor*>(factor.get()), loss,
-                              para_pose_[static_cast<std::size_t>(term.track->start_frame)].data(),
-                              para_relo_pose_.data(), para_ex_pose_.data(), term.inv_depth);
+    problem->addResidualBlock(factor.get(), loss,
+                              {para_pose_[static_cast<std::size_t>(term.track->start_frame)].data(),
+                               para_relo_pose_.data(), para_ex_pose_.data(), term.inv_depth});
   }
   relo_terms_ = static_cast<int>(terms.size());
   ++relo_stats_.used;
@@ -198,31 +194,26 @@ void Estimator::solveOdometry() {
 void Estimator::optimize() {
   const auto t0 = std::chrono::steady_clock::now();
   toParameterBlocks();
-  ceres::Problem::Options problem_options;
   // The factors are shared with the marginalization: this function keeps them alive.
-  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
+  WindowProblem problem;
   std::vector<std::shared_ptr<const ceres::CostFunction>> keep;
-  auto* manifold = const_cast<PoseManifold*>(&poseManifold());
+  const PoseManifold* manifold = &poseManifold();
 
   for (int i = 0; i <= window_size_; ++i) {
-    problem.AddParameterBlock(para_pose_[static_cast<std::size_t>(i)].data(), 7, manifold);
-    problem.AddParameterBlock(para_speed_bias_[static_cast<std::size_t>(i)].data(), 9);
+    problem.addStateBlock(para_pose_[static_cast<std::size_t>(i)].data(), 7, manifold);
+    problem.addStateBlock(para_speed_bias_[static_cast<std::size_t>(i)].data(), 9);
   }
-  problem.AddParameterBlock(para_ex_pose_.data(), 7, manifold);
-  if (extrinsic_mode_ == ExtrinsicMode::kFixed) problem.SetParameterBlockConstant(para_ex_pose_.data());
+  problem.addStateBlock(para_ex_pose_.data(), 7, manifold);
+  if (extrinsic_mode_ == ExtrinsicMode::kFixed) problem.setConstant(para_ex_pose_.data());
   if (useTimedFactor()) {
-    problem.AddParameterBlock(para_td_.data(), 1);
-    if (!params_.estimate_td) problem.SetParameterBlockConstant(para_td_.data());
+    problem.addStateBlock(para_td_.data(), 1);
+    if (!params_.estimate_td) problem.setConstant(para_td_.data());
   }
 
   if (prior_) {
     auto factor = std::make_shared<MarginalizationFactor>(prior_);
     keep.push_back(factor);
-    problem.AddResidualBlock(const_cast<MarginalizationFactor*>(factor.get()), nullptr,
-                             prior_->parameter_blocks);
+    problem.addResidualBlock(factor.get(), nullptr, prior_->parameter_blocks);
   }
   std::vector<std::pair<std::shared_ptr<const ImuFactor>, std::size_t>> imu_terms;
   for (int i = 0; i < window_size_; ++i) {
@@ -232,9 +223,9 @@ void Estimator::optimize() {
     auto factor = std::make_shared<ImuFactor>(pre, g_w_);
     keep.push_back(factor);
     imu_terms.push_back({factor, j});
-    problem.AddResidualBlock(const_cast<ImuFactor*>(factor.get()), nullptr,
-                             para_pose_[j - 1].data(), para_speed_bias_[j - 1].data(),
-                             para_pose_[j].data(), para_speed_bias_[j].data());
+    problem.addResidualBlock(factor.get(), nullptr,
+                             {para_pose_[j - 1].data(), para_speed_bias_[j - 1].data(),
+                              para_pose_[j].data(), para_speed_bias_[j].data()});
   }
   ceres::HuberLoss loss(options_.visual_loss_scale);
   std::vector<std::shared_ptr<const ceres::CostFunction>> oldest_visual;
@@ -242,54 +233,50 @@ void Estimator::optimize() {
   for (const FeatureTrack& t : features_.tracks()) {
     if (!features_.isUsable(t)) continue;
     double* inv_depth = &para_inv_depth_[k++];
-    problem.AddParameterBlock(inv_depth, 1);
+    problem.addEliminatedBlock(inv_depth);
     const std::size_t i = static_cast<std::size_t>(t.start_frame);
     for (std::size_t j = 1; j < t.observations.size(); ++j) {
       auto factor = visualFactor(t, j);
       keep.push_back(factor);
       if (i == 0) oldest_visual.push_back(factor);
-      auto* cost = const_cast<ceres::CostFunction*>(factor.get());
       if (useTimedFactor()) {
-        problem.AddResidualBlock(cost, &loss, para_pose_[i].data(), para_pose_[i + j].data(),
-                                 para_ex_pose_.data(), inv_depth, para_td_.data());
+        problem.addResidualBlock(factor.get(), &loss,
+                                 {para_pose_[i].data(), para_pose_[i + j].data(),
+                                  para_ex_pose_.data(), inv_depth, para_td_.data()});
       } else {
-        problem.AddResidualBlock(cost, &loss, para_pose_[i].data(), para_pose_[i + j].data(),
-                                 para_ex_pose_.data(), inv_depth);
+        problem.addResidualBlock(factor.get(), &loss,
+                                 {para_pose_[i].data(), para_pose_[i + j].data(),
+                                  para_ex_pose_.data(), inv_depth});
       }
     }
   }
 
   relo_slot_ = addRelocalizationTerms(&problem, &loss, &keep);
 
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_SCHUR;
-  // The Schur complement eliminates the inverse depths, and only them. Left to itself Ceres
-  // picks its own independent set, which put other blocks in the eliminated group too: its
-  // eliminated rows were then not all 2-row visual residuals, and it fell back to its generic
-  // SchurEliminator<-1,-1,-1> instead of the one specialized for 2-row residuals.
-  // (Without any depth in the problem Ceres chooses, as before.)
-  if (k > 0) {
-    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    std::vector<double*> blocks;
-    problem.GetParameterBlocks(&blocks);
-    for (double* b : blocks) {
-      ordering->AddElementToGroup(b, isDepthBlock(para_inv_depth_, b) ? 0 : 1);
-    }
-    options.linear_solver_ordering = ordering;
+  const double time_limit_s =
+      !options_.use_solver_time_limit     ? 0.0
+      : marginalization_ == Marginalization::kOld ? params_.max_solver_time_s *
+                                                        options_.margin_old_time_fraction
+                                                  : params_.max_solver_time_s;
+  if (options_.window_solver == WindowSolverKind::kCeres) {
+    ceres::Solver::Options options;
+    options.linear_solver_type = ceres::DENSE_SCHUR;
+    options.trust_region_strategy_type = ceres::DOGLEG;
+    options.max_num_iterations = params_.max_num_iterations;
+    options.function_tolerance = params_.solver_function_tolerance;
+    if (time_limit_s > 0.0) options.max_solver_time_in_seconds = time_limit_s;
+    options.num_threads = options_.num_threads;
+    options.logging_type = ceres::SILENT;
+    solveWithCeres(problem, options);
   }
-  options.trust_region_strategy_type = ceres::DOGLEG;
-  options.max_num_iterations = params_.max_num_iterations;
-  options.function_tolerance = params_.solver_function_tolerance;
-  if (options_.use_solver_time_limit) {
-    options.max_solver_time_in_seconds =
-        marginalization_ == Marginalization::kOld
-            ? params_.max_solver_time_s * options_.margin_old_time_fraction
-            : params_.max_solver_time_s;
+  WindowSolver solver(problem);
+  if (options_.window_solver == WindowSolverKind::kOwn) {
+    WindowSolverOptions options;
+    options.max_num_iterations = params_.max_num_iterations;
+    options.function_tolerance = params_.solver_function_tolerance;
+    options.max_solver_time_s = time_limit_s;
+    solver.solve(options);
   }
-  options.num_threads = options_.num_threads;
-  options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
   // How far the solved window leaves its worst IMU term (the initialization's consistency gate).
   last_max_imu_chi2_ = 0.0;
   for (const auto& [factor, j] : imu_terms) {
@@ -302,9 +289,26 @@ void Estimator::optimize() {
       last_max_imu_chi2_ = std::numeric_limits<double>::infinity();
     }
   }
+  // The share of visual terms the solved window leaves beyond 3 sigma (the other half of the
+  // initialization's consistency gate: a solve can also fit a faulty IMU term and push the
+  // disagreement into the robustified visual terms instead).
+  last_visual_outlier_fraction_ = 0.0;
+  if (measure_visual_consistency_) {
+    int visual = 0;
+    int outliers = 0;
+    for (int i = 0; i < problem.numResidualBlocks(); ++i) {
+      if (problem.residuals()[static_cast<std::size_t>(i)].loss != &loss) continue;
+      Eigen::Vector2d r;
+      ++visual;
+      if (!problem.evaluateResidual(i, r.data()) || !(r.squaredNorm() <= kVisualOutlierChi2)) {
+        ++outliers;
+      }
+    }
+    last_visual_outlier_fraction_ = visual > 0 ? static_cast<double>(outliers) / visual : 0.0;
+  }
   Eigen::Matrix<double, 6, 6> cov_solver;
   const bool have_cov =
-      options_.compute_pose_covariance && solvedPoseCovariance(&problem, &cov_solver);
+      options_.compute_pose_covariance && solvedPoseCovariance(&solver, &cov_solver);
   const Eigen::Matrix3d R_newest_solver =
       rotationOf(para_pose_[static_cast<std::size_t>(window_size_)].data());
   fromParameterBlocks();
@@ -335,77 +339,27 @@ void Estimator::optimize() {
   timings_.marginalization_ms = msSince(tm);
 }
 
-bool Estimator::solvedPoseCovariance(ceres::Problem* problem,
+bool Estimator::solvedPoseCovariance(WindowSolver* solver,
                                      Eigen::Matrix<double, 6, 6>* cov) const {
-  // Columns: the free state blocks first, then the inverse depths (scalars that share no
-  // residual: their part of the Hessian is diagonal and is eliminated in closed form).
-  std::vector<double*> all;
-  problem->GetParameterBlocks(&all);
-  std::vector<double*> states, depths;
-  for (double* b : all) {
-    if (problem->IsParameterBlockConstant(b)) continue;
-    (isDepthBlock(para_inv_depth_, b) ? depths : states).push_back(b);
-  }
-  std::unordered_map<const double*, int> col;
-  int nx = 0;
-  for (double* b : states) {
-    col[b] = nx;
-    nx += problem->ParameterBlockTangentSize(b);
-  }
-  const int nd = static_cast<int>(depths.size());
+  // The Gauss-Newton information of the solved window onto the free state blocks (the inverse
+  // depths, scalars that share no residual, Schur-complemented out in closed form).
   const double* pose0 = para_pose_[0].data();
   const double* newest = para_pose_[static_cast<std::size_t>(window_size_)].data();
-  if (col.count(pose0) == 0 || col.count(newest) == 0) return false;
-
-  ceres::Problem::EvaluateOptions eval;
-  eval.parameter_blocks = states;
-  eval.parameter_blocks.insert(eval.parameter_blocks.end(), depths.begin(), depths.end());
-  eval.apply_loss_function = true;
-  ceres::CRSMatrix J;
-  if (!problem->Evaluate(eval, nullptr, nullptr, nullptr, &J)) return false;
-
-  // H = J^T J row by row: states x states dense, states x depths dense, depths diagonal.
-  Eigen::MatrixXd H_xx = Eigen::MatrixXd::Zero(nx, nx);
-  Eigen::MatrixXd H_xd = Eigen::MatrixXd::Zero(nx, nd);
-  Eigen::VectorXd H_dd = Eigen::VectorXd::Zero(nd);
-  for (int r = 0; r < J.num_rows; ++r) {
-    const int begin = J.rows[static_cast<std::size_t>(r)];
-    const int end = J.rows[static_cast<std::size_t>(r) + 1];
-    for (int a = begin; a < end; ++a) {
-      const int ca = J.cols[static_cast<std::size_t>(a)];
-      const double va = J.values[static_cast<std::size_t>(a)];
-      if (ca >= nx) {
-        H_dd[ca - nx] += va * va;
-        continue;
-      }
-      for (int b = begin; b < end; ++b) {
-        const int cb = J.cols[static_cast<std::size_t>(b)];
-        const double vb = J.values[static_cast<std::size_t>(b)];
-        if (cb < nx) {
-          if (cb >= ca) H_xx(ca, cb) += va * vb;
-        } else {
-          H_xd(ca, cb - nx) += va * vb;
-        }
-      }
-    }
-  }
-  H_xx.triangularView<Eigen::StrictlyLower>() = H_xx.transpose().eval();
-  // Schur complement onto the states (depths with no information are left out).
-  Eigen::VectorXd d_inv(nd);
-  for (int k = 0; k < nd; ++k) d_inv[k] = H_dd[k] > 1e-12 ? 1.0 / H_dd[k] : 0.0;
-  Eigen::MatrixXd S = H_xx;
-  S.noalias() -= H_xd * d_inv.asDiagonal() * H_xd.transpose();
+  const int c0 = solver->stateColumn(pose0);
+  const int cn = solver->stateColumn(newest);
+  if (c0 < 0 || cn < 0) return false;
+  const int nx = solver->numStateColumns();
+  Eigen::MatrixXd S;
+  if (!solver->reducedHessian(&S)) return false;
   // Gauge: the oldest frame's position and its yaw (rotation about world z, in its body tangent
   // R_0^T e_z) held by a stiff prior.
   constexpr double kGaugeStiffness = 1e10;
-  const int c0 = col.at(pose0);
   for (int k = 0; k < 3; ++k) S(c0 + k, c0 + k) += kGaugeStiffness;
   const Eigen::Vector3d yaw_axis = rotationOf(pose0).transpose() * Eigen::Vector3d::UnitZ();
   S.block<3, 3>(c0 + 3, c0 + 3) += kGaugeStiffness * yaw_axis * yaw_axis.transpose();
 
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
   if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return false;
-  const int cn = col.at(newest);
   Eigen::MatrixXd E = Eigen::MatrixXd::Zero(nx, 6);
   E.block<6, 6>(cn, 0).setIdentity();
   const Eigen::MatrixXd X = ldlt.solve(E);

@@ -171,6 +171,8 @@ RunSummary runOffline(const RunnerOptions& options) {
   // Deterministic by default: iterations only, not wall time.
   est_options.use_solver_time_limit = options.solver_time_limit;
   est_options.compute_pose_covariance = options.pose_covariance;
+  est_options.window_solver = options.ceres_window_solver ? estimator::WindowSolverKind::kCeres
+                                                          : estimator::WindowSolverKind::kOwn;
   estimator::Estimator estimator(est_params, est_options);
   estimator::MeasurementSynchronizer sync;
 

@@ -29,6 +29,7 @@
 #include "vins/estimator/marginalization.h"
 #include "vins/estimator/preintegration.h"
 #include "vins/estimator/relocalization.h"
+#include "vins/estimator/window_solver.h"
 #include "vins/feature_tracker/feature_frame.h"
 
 namespace ceres {
@@ -40,6 +41,9 @@ class Problem;
 namespace vins::estimator {
 
 class ExtrinsicRotationCalibrator;
+
+/// @brief The solver of the window (EstimatorOptions::window_solver).
+enum class WindowSolverKind { kOwn, kCeres };
 
 /// @brief Why the last failure check reset the estimator (kNone: no failure).
 enum class FailureReason {
@@ -81,8 +85,10 @@ enum class InitRejection {
   kScaleUncertain,       ///< the scale's relative std above EstimatorOptions::max_scale_rel_std
   kExternalDeclined,     ///< EstimatorOptions::external_initializer returned nullopt
   /// After the first window solve an IMU term stays far from its measurement (whitened squared
-  /// residual above EstimatorOptions::max_init_imu_chi2): the window's IMU disagrees with its
-  /// images (a faulty IMU interval inside it), and tracking from it would be silently wrong.
+  /// residual above EstimatorOptions::max_init_imu_chi2, or more of its visual terms than
+  /// EstimatorOptions::max_init_visual_outlier_fraction beyond 3 sigma): the window's IMU
+  /// disagrees with its images (a faulty IMU interval inside it), and tracking from it would be
+  /// silently wrong.
   kImuInconsistent,
   /// The gyroscope bias solved from the SfM's rotations exceeds
   /// EstimatorOptions::max_init_gyro_bias: those rotations are wrong.
@@ -155,6 +161,12 @@ struct EstimatorOptions {
   /// generated features (0.01 on the rendered sequences); a window still holding 0.3 s of a
   /// 1.5 m/s^2 accelerometer fault reached 739 and then tracked 1.5 m off.
   double max_init_imu_chi2 = 300.0;
+  /// Likewise when more than this share of the visual terms ends beyond 3 sigma (4.5 px at the
+  /// stock weight) after that first solve: a solve that fits the faulty IMU term pushes the
+  /// disagreement into the robustified visual terms instead. Consistent first solves leave
+  /// 0-1.3 % there (generated features, rendered sequences); the 10 m IMU jump's window 62-73 %.
+  /// 0 disables the check (the original has neither).
+  double max_init_visual_outlier_fraction = 0.3;
   /// An alignment whose gyroscope bias exceeds this [rad/s] is refused
   /// (InitRejection::kGyroBiasImplausible; 5.7 deg/s, several times any MEMS gyroscope's); 0
   /// disables. The failure detection's limit (FailureThresholds::max_gyr_bias) stays 1 rad/s.
@@ -163,6 +175,9 @@ struct EstimatorOptions {
   /// original: 4/5, leaving time for the marginalization).
   double margin_old_time_fraction = 0.8;
   int num_threads = 1;              ///< Ceres threads (1: deterministic and single-core)
+  /// Which solver solves the window: WindowSolver (ours, the default) or Ceres, as the original
+  /// (DENSE_SCHUR, DOGLEG); both take the same factors.
+  WindowSolverKind window_solver = WindowSolverKind::kOwn;
   /// Stop each solve at max_solver_time (real time, as the original). Off, only
   /// max_num_iterations bounds a solve, so the result does not depend on the machine's load:
   /// the offline runner's setting (same input, same output).
@@ -317,7 +332,7 @@ class Estimator {
   void optimize();
   /// Newest pose covariance in the solver's frame, tangent order [dp, dtheta_body] (see
   /// PoseCovariance); false if the Hessian is singular.
-  bool solvedPoseCovariance(ceres::Problem* problem, Eigen::Matrix<double, 6, 6>* cov) const;
+  bool solvedPoseCovariance(WindowSolver* solver, Eigen::Matrix<double, 6, 6>* cov) const;
   /// @p oldest_visual: the solve's visual factors of the features anchored in the oldest frame,
   /// in track order (the marginalization of that frame reuses them).
   void marginalize(const std::vector<std::shared_ptr<const ceres::CostFunction>>& oldest_visual);
@@ -331,7 +346,7 @@ class Estimator {
   void fromParameterBlocks();
   /// Adds the queued relocalization's block and terms to @p problem; returns the query frame's
   /// window slot (-1: none added, the request dropped and counted).
-  int addRelocalizationTerms(ceres::Problem* problem, ceres::LossFunction* loss,
+  int addRelocalizationTerms(WindowProblem* problem, const ceres::LossFunction* loss,
                              std::vector<std::shared_ptr<const ceres::CostFunction>>* keep);
   std::vector<Eigen::Matrix3d> windowRotations() const;
   std::vector<Eigen::Vector3d> windowPositions() const;
@@ -395,6 +410,11 @@ class Estimator {
   int relo_slot_ = -1;
   int relo_terms_ = 0;
   double last_max_imu_chi2_ = 0.0;  ///< of the last window solve (see kImuInconsistent)
+  /// Whitened squared visual residual beyond which a term counts as an outlier (3 sigma).
+  static constexpr double kVisualOutlierChi2 = 9.0;
+  /// When set, the next window solve measures last_visual_outlier_fraction_ (its first solve).
+  bool measure_visual_consistency_ = false;
+  double last_visual_outlier_fraction_ = 0.0;  ///< of that solve (see kImuInconsistent)
   std::optional<RelocalizationResult> last_relo_;
   RelocalizationStats relo_stats_;
 };

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "vins/estimator/preintegration.h"
+#include "vins/estimator/solver_terms.h"
 
 namespace vins::estimator {
 
@@ -48,7 +49,8 @@ constexpr double kMaxImuFactorSpanS = 10.0;
 /// Whitening: P = L L^T (Cholesky of the symmetrized covariance, not of its inverse) and W = L^-1,
 /// so W^T W = P^-1 without forming the inverse; if P is not numerically positive definite, W is
 /// built from its eigen-decomposition with eigenvalues floored at 1e-12 of the largest one.
-class ImuFactor final : public ceres::SizedCostFunction<15, 7, 9, 7, 9> {
+class ImuFactor final : public ceres::SizedCostFunction<15, 7, 9, 7, 9>,
+                        public TangentJacobianSource {
  public:
   /// @brief @p preintegration is shared, not copied: re-propagating it changes the factor's
   /// deltas, but the whitening is computed here, from the covariance at construction.
@@ -56,6 +58,9 @@ class ImuFactor final : public ceres::SizedCostFunction<15, 7, 9, 7, 9> {
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
+  /// @brief The same with the pose Jacobians 15x6 in the tangent (dp, dtheta).
+  bool evaluateWithTangentJacobians(double const* const* parameters, double* residuals,
+                                    double** tangent_jacobians) const override;
 
   /// @brief The unwhitened residual and, if @p J is non-null, its Jacobians with respect to the
   /// tangent perturbations of the four blocks (15x6, 15x9, 15x6, 15x9 in J[0..3]; any may be

@@ -95,6 +95,8 @@ struct MarginalizationPrior {
   std::vector<Eigen::VectorXd> linearization_points;  ///< x0 per kept block (ambient)
   Eigen::MatrixXd J;                                  ///< J*: rank(H*) x sum(tangent_sizes)
   Eigen::VectorXd r;                                  ///< r*: rank(H*)
+  /// J*^T J* (sum(tangent_sizes) square), formed once for WindowSolver; may be left empty.
+  Eigen::MatrixXd JtJ;
 
   int tangentSize() const;
   /// @brief Indices into parameter_blocks of the given addresses (the drop set when this prior is
@@ -153,6 +155,12 @@ class MarginalizationInfo {
   struct Evaluated {
     Eigen::VectorXd residual;
     std::vector<Eigen::MatrixXd> tangent_jacobians;  // per parameter block
+    // A block given by its normal equations (NormalEquationSource, no loss): J^T J and J^T r
+    // over its blocks' tangent columns in order, instead of the rows above.
+    bool dense = false;
+    Eigen::MatrixXd JtJ;
+    Eigen::VectorXd Jtr;
+    std::vector<int> local_offset;
   };
 
   BlockKind kindOf(const double* block, int size) const;

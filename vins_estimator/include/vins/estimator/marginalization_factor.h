@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "vins/estimator/marginalization.h"
+#include "vins/estimator/solver_terms.h"
 
 namespace vins::estimator {
 
@@ -27,12 +28,17 @@ Eigen::Matrix<double, 6, 7> poseMinusJacobianAt(const double* x, const double* x
 /// together with its identity "local parameterization" and only at x = x0).
 ///
 /// Residual count: rank of the marginal Hessian (prior.r.size()); do not add a prior of rank 0.
-class MarginalizationFactor final : public ceres::CostFunction {
+class MarginalizationFactor final : public ceres::CostFunction, public NormalEquationSource {
  public:
   explicit MarginalizationFactor(std::shared_ptr<const MarginalizationPrior> prior);
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
+  /// @brief H = M^T (J*^T J*) M and g = M^T J*^T r over the tangent columns, M the block
+  /// diagonal of d Minus(x_k, x0_k) / d delta_k (6x6 for poses, identity otherwise): the same
+  /// terms as the rows of Evaluate, with J*^T J* formed once per prior instead of per evaluation.
+  bool normalEquations(double const* const* parameters, Eigen::MatrixXd* H, Eigen::VectorXd* g,
+                       double* cost) const override;
 
   const MarginalizationPrior& prior() const { return *prior_; }
   const std::shared_ptr<const MarginalizationPrior>& sharedPrior() const { return prior_; }

@@ -37,6 +37,8 @@
 
 #include <Eigen/Core>
 
+#include "vins/estimator/solver_terms.h"
+
 namespace vins::estimator {
 
 /// @brief 460 / 1.5: the original's visual square-root information (1.5 px at focal length 460).
@@ -56,7 +58,8 @@ Eigen::Matrix<double, 3, 2> tangentBasis(const Eigen::Vector3d& u);
 /// @brief Visual factor between the first observation (frame i) and an observation in frame j.
 /// Parameter blocks: pose_i [p_w_bi q_w_bi] (7), pose_j (7), extrinsic [p_b_c q_b_c] (7),
 /// inverse depth lambda (1). Residual: 2.
-class ProjectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
+class ProjectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1>,
+                               public TangentJacobianSource {
  public:
   /// @param ray_i first observation; the point in camera i is ray_i / lambda. Pass the normalized
   ///        point (x, y, 1) for the original's inverse z-depth, or a unit ray for inverse range.
@@ -69,6 +72,9 @@ class ProjectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
+  /// @brief The same with the pose Jacobians 2x6 in the tangent (dp, dtheta).
+  bool evaluateWithTangentJacobians(double const* const* parameters, double* residuals,
+                                    double** tangent_jacobians) const override;
 
   /// @brief The predicted point in camera j (P_cj) for the given blocks; for tests and outlier
   /// checks (its depth tells whether the point is in front).
@@ -77,6 +83,9 @@ class ProjectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
                                         const Eigen::Vector3d& ray_i);
 
  private:
+  template <bool kTangent>
+  bool evaluate(double const* const* parameters, double* residuals, double** jacobians) const;
+
   Eigen::Vector3d ray_i_;
   Eigen::Vector3d meas_j_;  ///< unit ray (sphere) or (x/z, y/z, 1) (plane)
   Eigen::Matrix<double, 3, 2> basis_j_;
@@ -125,7 +134,8 @@ struct RollingShutter {
 /// (hold the td block constant to use the rolling-shutter correction with a fixed td).
 ///
 /// Parameter blocks: pose_i (7), pose_j (7), extrinsic (7), inverse depth (1), td [s] (1).
-class ProjectionTdFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1, 1> {
+class ProjectionTdFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1, 1>,
+                                 public TangentJacobianSource {
  public:
   ProjectionTdFactor(const TimedObservation& obs_i, const TimedObservation& obs_j,
                      const RollingShutter& rolling_shutter = RollingShutter{},
@@ -134,6 +144,9 @@ class ProjectionTdFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1, 
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
+  /// @brief The same with the pose Jacobians 2x6 in the tangent (dp, dtheta).
+  bool evaluateWithTangentJacobians(double const* const* parameters, double* residuals,
+                                    double** tangent_jacobians) const override;
 
   /// @brief shift_i(td) = t_f - t_s of the first observation [s]: how long after its frame's
   /// state time the feature was taken (negative: before).
@@ -142,6 +155,9 @@ class ProjectionTdFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1, 
   double shiftJ(double td_s) const { return td_s + row_time_j_ - td_ref_j_; }
 
  private:
+  template <bool kTangent>
+  bool evaluate(double const* const* parameters, double* residuals, double** jacobians) const;
+
   Eigen::Vector3d point_i_, point_j_;
   Eigen::Vector3d vel_i_, vel_j_;   ///< (v_x, v_y, 0)
   double row_time_i_, row_time_j_;  ///< tr (v - rows/2) / rows
