@@ -133,6 +133,17 @@ void ImuFactor::evaluateTangent(double const* const* parameters, Vector15d* resi
 
 bool ImuFactor::Evaluate(double const* const* parameters, double* residuals,
                          double** jacobians) const {
+  return evaluate<false>(parameters, residuals, jacobians);
+}
+
+bool ImuFactor::evaluateWithTangentJacobians(double const* const* parameters, double* residuals,
+                                             double** tangent_jacobians) const {
+  return evaluate<true>(parameters, residuals, tangent_jacobians);
+}
+
+template <bool kTangent>
+bool ImuFactor::evaluate(double const* const* parameters, double* residuals,
+                         double** jacobians) const {
   Vector15d r;
   Eigen::Matrix<double, 15, 6> J0, J2;
   Eigen::Matrix<double, 15, 9> J1, J3;
@@ -145,7 +156,7 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals,
   if (!want) return true;
   if (jacobians[0] != nullptr) {
     const Eigen::Matrix<double, 15, 6> W0 = sqrt_info_ * J0;
-    ambientJacobian<15>(W0, parameters[0], jacobians[0]);
+    writePoseJacobian<kTangent, 15>(W0, parameters[0], jacobians[0]);
   }
   if (jacobians[1] != nullptr) {
     Eigen::Map<Eigen::Matrix<double, 15, 9, Eigen::RowMajor>> J(jacobians[1]);
@@ -153,34 +164,12 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals,
   }
   if (jacobians[2] != nullptr) {
     const Eigen::Matrix<double, 15, 6> W2 = sqrt_info_ * J2;
-    ambientJacobian<15>(W2, parameters[2], jacobians[2]);
+    writePoseJacobian<kTangent, 15>(W2, parameters[2], jacobians[2]);
   }
   if (jacobians[3] != nullptr) {
     Eigen::Map<Eigen::Matrix<double, 15, 9, Eigen::RowMajor>> J(jacobians[3]);
     J = sqrt_info_ * J3;
   }
-  return true;
-}
-
-}  // namespace vins::estimator
-
-namespace vins::estimator {
-
-bool ImuFactor::evaluateWithTangentJacobians(double const* const* parameters, double* residuals,
-                                             double** tangent_jacobians) const {
-  Vector15d r;
-  Eigen::Matrix<double, 15, 6> J0, J2;
-  Eigen::Matrix<double, 15, 9> J1, J3;
-  double** out = tangent_jacobians;
-  const bool want = out != nullptr;
-  evaluateTangent(parameters, &r, want && out[0] ? &J0 : nullptr, want && out[1] ? &J1 : nullptr,
-                  want && out[2] ? &J2 : nullptr, want && out[3] ? &J3 : nullptr);
-  Eigen::Map<Vector15d>{residuals} = sqrt_info_ * r;
-  if (!want) return true;
-  if (out[0] != nullptr) Eigen::Map<Eigen::Matrix<double, 15, 6, Eigen::RowMajor>>{out[0]} = sqrt_info_ * J0;
-  if (out[1] != nullptr) Eigen::Map<Eigen::Matrix<double, 15, 9, Eigen::RowMajor>>{out[1]} = sqrt_info_ * J1;
-  if (out[2] != nullptr) Eigen::Map<Eigen::Matrix<double, 15, 6, Eigen::RowMajor>>{out[2]} = sqrt_info_ * J2;
-  if (out[3] != nullptr) Eigen::Map<Eigen::Matrix<double, 15, 9, Eigen::RowMajor>>{out[3]} = sqrt_info_ * J3;
   return true;
 }
 

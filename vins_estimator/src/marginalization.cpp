@@ -40,6 +40,11 @@ void addAtB(const Eigen::MatrixXd& Ja, const Eigen::MatrixXd& Jb, Eigen::MatrixX
   H->block(r, c, Ja.cols(), Jb.cols()).noalias() += Ja.transpose() * Jb;
 }
 
+[[noreturn]] void evaluationFailed(std::size_t residual_block) {
+  throw std::runtime_error("MarginalizationInfo::preMarginalize: residual block " +
+                           std::to_string(residual_block) + " failed to evaluate");
+}
+
 int tangentSizeOf(BlockKind kind, int size) {
   return kind == BlockKind::kPose ? PoseManifold::kTangentSize : size;
 }
@@ -236,8 +241,7 @@ void MarginalizationInfo::preMarginalize() {
     if (normal != nullptr) {
       double cost = 0.0;
       if (!normal->normalEquations(info.parameter_blocks.data(), &e.JtJ, &e.Jtr, &cost)) {
-        throw std::runtime_error("MarginalizationInfo::preMarginalize: residual block " +
-                                 std::to_string(b) + " failed to evaluate");
+        evaluationFailed(b);
       }
       e.dense = true;
       int local = 0;
@@ -253,16 +257,15 @@ void MarginalizationInfo::preMarginalize() {
     e.residual.resize(num_residuals);
     if (direct != nullptr) {
       std::vector<RowMajorMatrix> tangent(sizes.size());
+      jacobian_ptrs.resize(sizes.size());
       for (size_t k = 0; k < sizes.size(); ++k) {
         tangent[k].resize(num_residuals,
                           tangentSizeOf(kindOf(info.parameter_blocks[k], sizes[k]), sizes[k]));
-        jacobian_ptrs.resize(sizes.size());
         jacobian_ptrs[k] = tangent[k].data();
       }
       if (!direct->evaluateWithTangentJacobians(info.parameter_blocks.data(), e.residual.data(),
                                                 jacobian_ptrs.data())) {
-        throw std::runtime_error("MarginalizationInfo::preMarginalize: residual block " +
-                                 std::to_string(b) + " failed to evaluate");
+        evaluationFailed(b);
       }
       e.tangent_jacobians.resize(sizes.size());
       for (size_t k = 0; k < sizes.size(); ++k) e.tangent_jacobians[k] = tangent[k];
@@ -278,8 +281,7 @@ void MarginalizationInfo::preMarginalize() {
     }
     if (!info.cost_function->Evaluate(info.parameter_blocks.data(), e.residual.data(),
                                       jacobian_ptrs.data())) {
-      throw std::runtime_error("MarginalizationInfo::preMarginalize: residual block " +
-                               std::to_string(b) + " failed to evaluate");
+      evaluationFailed(b);
     }
     e.tangent_jacobians.resize(sizes.size());
     for (size_t k = 0; k < sizes.size(); ++k) {
@@ -365,18 +367,20 @@ MarginalizationPrior MarginalizationInfo::marginalize() const {
       block_offset[k] = offset.at(info.parameter_blocks[k]);
     }
     if (e.dense) {
-      for (size_t k = 0; k < info.parameter_blocks.size(); ++k) {
-        const int ok = block_offset[k];
-        const int tk = static_cast<int>(
+      // Block k's columns in e.JtJ: from its local offset to the next block's (or the end).
+      const auto tangentOf = [&e](size_t k) {
+        return static_cast<int>(
             (k + 1 < e.local_offset.size() ? e.local_offset[k + 1] : e.Jtr.size()) -
             e.local_offset[k]);
+      };
+      for (size_t k = 0; k < info.parameter_blocks.size(); ++k) {
+        const int ok = block_offset[k];
+        const int tk = tangentOf(k);
         b.segment(ok, tk) -= e.Jtr.segment(e.local_offset[k], tk);
         for (size_t l = 0; l < info.parameter_blocks.size(); ++l) {
           const int ol = block_offset[l];
           if (ol < ok) continue;
-          const int tl = static_cast<int>(
-              (l + 1 < e.local_offset.size() ? e.local_offset[l + 1] : e.Jtr.size()) -
-              e.local_offset[l]);
+          const int tl = tangentOf(l);
           H.block(ok, ol, tk, tl) += e.JtJ.block(e.local_offset[k], e.local_offset[l], tk, tl);
         }
       }

@@ -87,18 +87,6 @@ PointChain pointChain(const double* pose_i, const double* pose_j, const double* 
   return c;
 }
 
-/// A pose Jacobian given with respect to the tangent: in place (kTangent) or as Ceres' ambient
-/// 7 columns.
-template <bool kTangent>
-void writePoseJacobian(const Eigen::Matrix<double, 2, 6>& J_tangent, const double* pose,
-                       double* out) {
-  if constexpr (kTangent) {
-    Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>{out} = J_tangent;
-  } else {
-    ambientJacobian<2>(J_tangent, pose, out);
-  }
-}
-
 /// Fills the requested Jacobians of the first four blocks (pose_i, pose_j, extrinsic, inverse
 /// depth) from dr/dP_cj and the chain: tangent (kTangent) or ambient pose Jacobians.
 template <bool kTangent>
@@ -110,20 +98,20 @@ void chainJacobians(const Eigen::Matrix<double, 2, 3>& dr_dP, const PointChain& 
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>() = r.R_c_w_j;
     dP.rightCols<3>() = r.neg_R_cj_bi * skew(c.P_bi);
-    writePoseJacobian<kTangent>(dr_dP * dP, parameters[0], jacobians[0]);
+    writePoseJacobian<kTangent, 2>(dr_dP * dP, parameters[0], jacobians[0]);
   }
   if (jacobians[1] != nullptr) {
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>() = -r.R_c_w_j;
     dP.rightCols<3>() = r.R_b_c.transpose() * skew(c.P_bj);
-    writePoseJacobian<kTangent>(dr_dP * dP, parameters[1], jacobians[1]);
+    writePoseJacobian<kTangent, 2>(dr_dP * dP, parameters[1], jacobians[1]);
   }
   if (jacobians[2] != nullptr) {
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>() =
         r.R_b_c.transpose() * (r.R_w_bj.transpose() * r.R_w_bi - Eigen::Matrix3d::Identity());
     dP.rightCols<3>() = skew(c.P_cj) - r.R_c_ci * skew(c.P_ci);
-    writePoseJacobian<kTangent>(dr_dP * dP, parameters[2], jacobians[2]);
+    writePoseJacobian<kTangent, 2>(dr_dP * dP, parameters[2], jacobians[2]);
   }
   if (jacobians[3] != nullptr) {
     const Eigen::Vector3d dP = -r.R_c_ci * ray_i / (inv_depth * inv_depth);

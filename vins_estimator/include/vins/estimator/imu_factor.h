@@ -79,6 +79,10 @@ class ImuFactor final : public ceres::SizedCostFunction<15, 7, 9, 7, 9>,
   static Matrix15d sqrtInformationOf(const Matrix15d& covariance);
 
  private:
+  /// Evaluate (ambient pose Jacobians) and evaluateWithTangentJacobians (kTangent) in one.
+  template <bool kTangent>
+  bool evaluate(double const* const* parameters, double* residuals, double** jacobians) const;
+
   std::shared_ptr<const Preintegration> preintegration_;
   Eigen::Vector3d g_w_;
   Matrix15d sqrt_info_;

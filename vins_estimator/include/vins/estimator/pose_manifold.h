@@ -53,4 +53,17 @@ void ambientJacobian(const Eigen::Matrix<double, Rows, 6>& J_tangent, const doub
   out = J_tangent * poseMinusJacobian(x);
 }
 
+/// @brief Writes a pose Jacobian given with respect to the tangent: as it is (kTangent, 6
+/// columns, for TangentJacobianSource) or as Ceres' 7 ambient columns (ambientJacobian()); both
+/// row-major.
+template <bool kTangent, int Rows>
+void writePoseJacobian(const Eigen::Matrix<double, Rows, 6>& J_tangent, const double* x,
+                       double* out) {
+  if constexpr (kTangent) {
+    Eigen::Map<Eigen::Matrix<double, Rows, 6, Eigen::RowMajor>>{out} = J_tangent;
+  } else {
+    ambientJacobian<Rows>(J_tangent, x, out);
+  }
+}
+
 }  // namespace vins::estimator
