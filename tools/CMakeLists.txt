@@ -10,7 +10,8 @@ install(TARGETS vins_config_check RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
 find_path(VINS_LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
 find_library(VINS_LIBDEFLATE_LIBRARY deflate REQUIRED)
 add_library(vins_runner runner/src/dataset.cpp runner/src/euroc_dataset.cpp
-  runner/src/offline_runner.cpp runner/src/initialization_json.cpp runner/src/png_gray_reader.cpp)
+  runner/src/offline_runner.cpp runner/src/initialization_json.cpp runner/src/png_gray_reader.cpp
+  runner/src/png_unfilter.cpp)
 target_include_directories(vins_runner PRIVATE ${VINS_LIBDEFLATE_INCLUDE_DIR})
 target_include_directories(vins_runner PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/runner/include>)

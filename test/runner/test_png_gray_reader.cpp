@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "vins/runner/png_gray_reader.h"
+#include "vins/runner/png_unfilter.h"
 
 namespace {
 
@@ -154,6 +155,42 @@ TEST(PngGrayReader, EveryPairOfRowFilters) {
   std::string why;
   EXPECT_TRUE(reader.decode(pngWithFilters(16, bad, 1), &why).empty());
   EXPECT_EQ(why, "has an unknown row filter");
+}
+
+TEST(PngUnfilter, BlocksOfSixteenRowsAsRowByRow) {
+  // unfilterPng undoes 16 rows at once on a wavefront, one row per vector lane, each lane with
+  // its own filter; the rest row by row. Random filters and bytes (the bytes decide which of
+  // Paeth's three predictors wins and whether |a + b - 2c| passes 255), every width from 1 to
+  // 40 and a few wide ones, heights across whole blocks and their remainders: the same bytes as
+  // the row-by-row loop, and nothing written outside the image.
+  std::mt19937 rng(11);
+  for (const int cols : {1, 2, 3, 15, 16, 17, 31, 32, 33, 40, 97, 752}) {
+    for (const int rows : {1, 15, 16, 17, 32, 33, 48, 50}) {
+      std::vector<std::uint8_t> raw;
+      for (int y = 0; y < rows; ++y) {
+        raw.push_back(static_cast<std::uint8_t>(rng() % 5));
+        // Bytes near 0 and 255 as often as the middle: the sums and differences Paeth compares
+        // at their extremes.
+        for (int x = 0; x < cols; ++x) {
+          const std::uint32_t k = rng() % 4;
+          raw.push_back(static_cast<std::uint8_t>(k == 0 ? rng() % 8 : k == 1 ? 248 + rng() % 8
+                                                                              : rng() % 256));
+        }
+      }
+      raw.resize(raw.size() + vins::runner::kUnfilterSlack, 0x5a);
+      const std::size_t step = static_cast<std::size_t>(cols) + 3;  // not the row length
+      std::vector<std::uint8_t> blocks(step * rows + 3, 0xa5);
+      std::vector<std::uint8_t> by_rows(step * rows + 3, 0xa5);
+      vins::runner::unfilterPng(raw.data(), cols, rows, blocks.data(), step);
+      vins::runner::unfilterPngByRows(raw.data(), cols, rows, by_rows.data(), step);
+      EXPECT_EQ(blocks, by_rows) << cols << " x " << rows;
+      for (int y = 0; y < rows; ++y) {
+        for (std::size_t x = static_cast<std::size_t>(cols); x < step; ++x) {
+          ASSERT_EQ(blocks[step * y + x], 0xa5) << "written outside row " << y;
+        }
+      }
+    }
+  }
 }
 
 TEST(PngGrayReader, RealEurocImages) {

@@ -1,16 +1,14 @@
 #include "vins/runner/png_gray_reader.h"
 
+#include "vins/runner/png_unfilter.h"
+
 #include <fcntl.h>
 #include <libdeflate.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <array>
 #include <cerrno>
-#include <cstdlib>
 #include <cstring>
-#include <iterator>
-#include <utility>
 
 namespace vins::runner {
 
@@ -29,90 +27,6 @@ cv::Mat fail(std::string* why, const char* reason) {
   if (why != nullptr) *why = reason;
   return cv::Mat();
 }
-
-/// The PNG predictor of the Paeth filter (PNG specification, section 9.4): a when
-/// |b - c| <= |a - c| and |b - c| <= |a + b - 2c|, else b when |a - c| <= |a + b - 2c|, else c.
-/// The choice follows the image content, which a branch predictor cannot, so it is made with
-/// masks (a compiler turns ternaries here into a branch in one of the two interleaved rows).
-inline int paeth(int a, int b, int c) {
-  const int pa = std::abs(b - c);
-  const int pb = std::abs(a - c);
-  const int pc = std::abs(a + b - 2 * c);
-  const int not_a = -static_cast<int>((pa > pb) | (pa > pc));  // all ones: a is not taken
-  const int use_c = -static_cast<int>(pb > pc);
-  const int b_or_c = b ^ ((b ^ c) & use_c);
-  return a ^ ((a ^ b_or_c) & not_a);
-}
-
-/// The predictor of row filter F (0 None, 1 Sub, 2 Up, 3 Average, 4 Paeth) from the pixel to
-/// the left (a), the one above (b) and the one above-left (c).
-template <int F>
-inline int predict(int a, int b, int c) {
-  if constexpr (F == 0) {
-    return 0;
-  } else if constexpr (F == 1) {
-    return a;
-  } else if constexpr (F == 2) {
-    return b;
-  } else if constexpr (F == 3) {
-    return (a + b) >> 1;
-  } else {
-    return paeth(a, b, c);
-  }
-}
-
-/// Undoes the filters of two consecutive rows in one pass (one byte per pixel; @p above is the
-/// row before the first, zeros for the image's first row). Sub, Average and Paeth make each
-/// pixel wait for the one to its left; with the second row in the same loop the processor
-/// works on two such chains at once (the second only needs the first row's pixel above, which
-/// is ready a step earlier), which nearly halves the time of the usual row-by-row loop.
-template <int F0, int F1>
-void unfilterRowPair(const std::uint8_t* __restrict in0, const std::uint8_t* __restrict in1,
-                     const std::uint8_t* __restrict above, int n, std::uint8_t* __restrict out0,
-                     std::uint8_t* __restrict out1) {
-  int a0 = 0, c0 = 0, a1 = 0, c1 = 0;
-  for (int i = 0; i < n; ++i) {
-    const int b0 = above[i];
-    a0 = static_cast<std::uint8_t>(in0[i] + predict<F0>(a0, b0, c0));
-    out0[i] = static_cast<std::uint8_t>(a0);
-    c0 = b0;
-    a1 = static_cast<std::uint8_t>(in1[i] + predict<F1>(a1, a0, c1));
-    out1[i] = static_cast<std::uint8_t>(a1);
-    c1 = a0;
-  }
-}
-
-/// The same for a single row (the last one of an image with an odd number of rows).
-template <int F>
-void unfilterRow(const std::uint8_t* __restrict in, const std::uint8_t* __restrict above, int n,
-                 std::uint8_t* __restrict out) {
-  int a = 0, c = 0;
-  for (int i = 0; i < n; ++i) {
-    const int b = above[i];
-    a = static_cast<std::uint8_t>(in[i] + predict<F>(a, b, c));
-    out[i] = static_cast<std::uint8_t>(a);
-    c = b;
-  }
-}
-
-using RowPairFn = void (*)(const std::uint8_t*, const std::uint8_t*, const std::uint8_t*, int,
-                           std::uint8_t*, std::uint8_t*);
-using RowFn = void (*)(const std::uint8_t*, const std::uint8_t*, int, std::uint8_t*);
-
-template <int F0, int... F1>
-constexpr std::array<RowPairFn, 5> pairsStartingWith(std::integer_sequence<int, F1...>) {
-  return {&unfilterRowPair<F0, F1>...};
-}
-
-template <int... F0>
-constexpr std::array<std::array<RowPairFn, 5>, 5> allPairs(std::integer_sequence<int, F0...> s) {
-  return {pairsStartingWith<F0>(s)...};
-}
-
-constexpr std::array<std::array<RowPairFn, 5>, 5> kRowPairs =
-    allPairs(std::make_integer_sequence<int, 5>{});
-constexpr std::array<RowFn, 5> kRows = {&unfilterRow<0>, &unfilterRow<1>, &unfilterRow<2>,
-                                        &unfilterRow<3>, &unfilterRow<4>};
 
 }  // namespace
 
@@ -202,33 +116,22 @@ cv::Mat PngGrayReader::decode(const std::vector<std::uint8_t>& file, std::string
   if (idat_.empty()) return fail(why, "has no image data");
 
   const std::size_t stride = static_cast<std::size_t>(cols) + 1;
-  raw_.resize(stride * rows);
+  const std::size_t raw_bytes = stride * rows;
+  raw_.resize(raw_bytes + kUnfilterSlack);
   std::size_t inflated = 0;
   if (libdeflate_zlib_decompress(inflater_->d, idat_.data(), idat_.size(), raw_.data(),
-                                 raw_.size(), &inflated) != LIBDEFLATE_SUCCESS ||
-      inflated != raw_.size()) {
+                                 raw_bytes, &inflated) != LIBDEFLATE_SUCCESS ||
+      inflated != raw_bytes) {
     return fail(why, "has corrupt image data");
   }
   filter_counts_.fill(0);
+  for (std::size_t y = 0; y < rows; ++y) {
+    if (raw_[stride * y] > 4) return fail(why, "has an unknown row filter");
+    ++filter_counts_[raw_[stride * y]];
+  }
   cv::Mat image(static_cast<int>(rows), static_cast<int>(cols), CV_8UC1);
-  std::vector<std::uint8_t> zeros(cols, 0);
-  const int n = static_cast<int>(cols);
-  const int h = static_cast<int>(rows);
-  for (int y = 0; y < h; ++y) {
-    if (raw_[stride * static_cast<std::size_t>(y)] > 4) return fail(why, "has an unknown row filter");
-    ++filter_counts_[raw_[stride * static_cast<std::size_t>(y)]];
-  }
-  for (int y = 0; y < h; y += 2) {
-    const std::uint8_t* row = raw_.data() + stride * static_cast<std::size_t>(y);
-    const std::uint8_t* above = y == 0 ? zeros.data() : image.ptr<std::uint8_t>(y - 1);
-    if (y + 1 < h) {
-      const std::uint8_t* next = row + stride;
-      kRowPairs[row[0]][next[0]](row + 1, next + 1, above, n, image.ptr<std::uint8_t>(y),
-                                 image.ptr<std::uint8_t>(y + 1));
-    } else {
-      kRows[row[0]](row + 1, above, n, image.ptr<std::uint8_t>(y));
-    }
-  }
+  unfilterPng(raw_.data(), static_cast<int>(cols), static_cast<int>(rows), image.data,
+              image.step[0]);
   if (why != nullptr) why->clear();
   return image;
 }
