@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/features2d.hpp>
-#include <opencv2/imgproc.hpp>
 #include <random>
 #include <stdexcept>
 
@@ -69,24 +68,29 @@ uint64_t briefPatternChecksum() {
   return h;
 }
 
-BriefExtractor::BriefExtractor(const BriefParams& params) : params_(params) {
-  if (!(params_.smoothing_sigma_px > 0.0)) {
+namespace {
+
+const BriefParams& checked(const BriefParams& params) {
+  if (!(params.smoothing_sigma_px > 0.0)) {
     throw std::invalid_argument("BriefExtractor: smoothing_sigma_px must be > 0");
   }
-  if (params_.smoothing_kernel_px <= 0 || params_.smoothing_kernel_px % 2 == 0) {
+  if (params.smoothing_kernel_px <= 0 || params.smoothing_kernel_px % 2 == 0) {
     throw std::invalid_argument("BriefExtractor: smoothing_kernel_px must be odd and > 0");
   }
+  return params;
 }
+
+}  // namespace
+
+BriefExtractor::BriefExtractor(const BriefParams& params)
+    : params_(checked(params)),
+      smoother_(params_.smoothing_kernel_px, params_.smoothing_sigma_px) {}
 
 cv::Mat BriefExtractor::smooth(const cv::Mat& image) const {
   if (image.empty() || image.type() != CV_8UC1) {
     throw std::invalid_argument("BriefExtractor::smooth: expected a non-empty CV_8UC1 image");
   }
-  cv::Mat out;
-  const cv::Size ksize(params_.smoothing_kernel_px, params_.smoothing_kernel_px);
-  cv::GaussianBlur(image, out, ksize, params_.smoothing_sigma_px, params_.smoothing_sigma_px,
-                   cv::BORDER_REFLECT_101);
-  return out;
+  return smoother_.apply(image);
 }
 
 bool BriefExtractor::inBounds(const cv::Point2f& px, int width, int height) {
