@@ -57,28 +57,37 @@ const char* imageVerdictName(ImageVerdict verdict) {
 }
 
 std::uint64_t imageHash(const cv::Mat& image) {
-  std::uint64_t h = 0x9e3779b97f4a7c15ULL;
-  h = mix(h, static_cast<std::uint64_t>(image.rows));
-  h = mix(h, static_cast<std::uint64_t>(image.cols));
-  h = mix(h, static_cast<std::uint64_t>(image.type()));
+  // Four independent chains over 32-byte steps (each mix waits for its chain's previous one;
+  // four of them keep the multiplier busy), combined at the end.
+  std::uint64_t h[4] = {0x9e3779b97f4a7c15ULL, 0xc2b2ae3d27d4eb4fULL, 0x165667b19e3779f9ULL,
+                        0x27d4eb2f165667c5ULL};
+  h[0] = mix(h[0], static_cast<std::uint64_t>(image.rows));
+  h[1] = mix(h[1], static_cast<std::uint64_t>(image.cols));
+  h[2] = mix(h[2], static_cast<std::uint64_t>(image.type()));
   const std::size_t row_bytes = static_cast<std::size_t>(image.cols) * image.elemSize();
   for (int r = 0; r < image.rows; ++r) {
     const unsigned char* p = image.ptr<unsigned char>(r);
     std::size_t i = 0;
+    for (; i + 32 <= row_bytes; i += 32) {
+      std::uint64_t w[4];
+      std::memcpy(w, p + i, 32);
+      for (int k = 0; k < 4; ++k) h[k] = mix(h[k], w[k]);
+    }
     for (; i + 8 <= row_bytes; i += 8) {
       std::uint64_t w;
       std::memcpy(&w, p + i, 8);
-      h = mix(h, w);
+      h[3] = mix(h[3], w);
     }
     std::uint64_t tail = 0;
     std::memcpy(&tail, p + i, row_bytes - i);
-    h = mix(h, tail ^ (static_cast<std::uint64_t>(row_bytes - i) << 56));
+    h[3] = mix(h[3], tail ^ (static_cast<std::uint64_t>(row_bytes - i) << 56));
   }
+  std::uint64_t out = mix(mix(mix(h[0], h[1]), h[2]), h[3]);
   // Final avalanche.
-  h ^= h >> 33;
-  h *= 0xff51afd7ed558ccdULL;
-  h ^= h >> 33;
-  return h;
+  out ^= out >> 33;
+  out *= 0xff51afd7ed558ccdULL;
+  out ^= out >> 33;
+  return out;
 }
 
 ImageGuardOptions ImageGuardOptions::forCamera(const camera_models::Camera& camera) {

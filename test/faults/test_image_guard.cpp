@@ -126,6 +126,26 @@ TEST(ImageGuard, DropsAFrozenImageEvenWithANewStamp) {
   EXPECT_NE(imageHash(roi), imageHash(big(cv::Rect(8, 3, kW, kH)).clone()));
 }
 
+TEST(ImageGuard, HashSeesEveryByte) {
+  // The hash runs four chains over 32-byte steps, then 8-byte steps, then the row's tail: one
+  // bit flipped anywhere (each chain, each step kind, the first and last byte) changes it, and
+  // so does the size at equal bytes.
+  for (const cv::Size size : {cv::Size(752, 480), cv::Size(45, 7), cv::Size(3, 2)}) {
+    const cv::Mat a = texture(4, size.width, size.height);
+    const std::uint64_t h = imageHash(a);
+    const int last = size.width * size.height - 1;
+    for (int k : {0, 1, 8, 16, 24, 31, 32, 40, 41, 44, last / 2, last}) {
+      if (k > last) continue;
+      cv::Mat b = a.clone();
+      b.data[k] ^= 0x10;
+      EXPECT_NE(imageHash(b), h) << size << " byte " << k;
+    }
+  }
+  const cv::Mat zeros12 = cv::Mat::zeros(3, 4, CV_8UC1);
+  EXPECT_NE(imageHash(zeros12), imageHash(cv::Mat::zeros(4, 3, CV_8UC1)));
+  EXPECT_NE(imageHash(zeros12), imageHash(cv::Mat::zeros(2, 6, CV_8UC1)));
+}
+
 TEST(ImageGuard, MessagesAreRateLimitedByDataTime) {
   ImageGuardOptions o = options();
   o.log_period_s = 1.0;
