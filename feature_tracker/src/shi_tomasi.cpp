@@ -27,11 +27,18 @@ int reflect101(int i, int n) {
   return i;
 }
 
+// The loops below are plain array loops the compiler vectorizes; each function with them is
+// compiled for AVX2 (eight int32 or float lanes) and for the baseline (four), chosen at load time
+// (target_clones). Integer arithmetic and IEEE float operations without contraction give the same
+// bits in both.
+
+
 /// Sobel 3x3 gradients of the middle row of (r0, r1, r2) at columns 1 .. n, their products into
 /// xx, xy, yy [0, n).
-void sobelProducts(const unsigned char* __restrict r0, const unsigned char* __restrict r1,
-                   const unsigned char* __restrict r2, int n, std::int32_t* __restrict xx,
-                   std::int32_t* __restrict xy, std::int32_t* __restrict yy) {
+__attribute__((target_clones("avx2", "default"))) void sobelProducts(
+    const unsigned char* __restrict r0, const unsigned char* __restrict r1,
+    const unsigned char* __restrict r2, int n, std::int32_t* __restrict xx,
+    std::int32_t* __restrict xy, std::int32_t* __restrict yy) {
   for (int i = 0; i < n; ++i) {
     const std::int32_t dx =
         (r0[i + 2] + 2 * r1[i + 2] + r2[i + 2]) - (r0[i] + 2 * r1[i] + r2[i]);
@@ -40,6 +47,26 @@ void sobelProducts(const unsigned char* __restrict r0, const unsigned char* __re
     xx[i] = dx * dx;
     xy[i] = dx * dy;
     yy[i] = dy * dy;
+  }
+}
+
+/// v = p0 + p1 + p2 over [0, n).
+__attribute__((target_clones("avx2", "default"))) void sumThreeRows(
+    const std::int32_t* __restrict p0, const std::int32_t* __restrict p1,
+    const std::int32_t* __restrict p2, int n, std::int32_t* __restrict v) {
+  for (int i = 0; i < n; ++i) v[i] = p0[i] + p1[i] + p2[i];
+}
+
+/// One row of scores from the column sums of the three gradient products (n + 2 entries each):
+/// the 3x3 sums a, b, c and the smaller eigenvalue, see minEigenScore.
+__attribute__((target_clones("avx2", "default"))) void scoreRow(
+    const std::int32_t* __restrict vxx, const std::int32_t* __restrict vxy,
+    const std::int32_t* __restrict vyy, int n, float* __restrict o) {
+  for (int i = 0; i < n; ++i) {
+    const float a = 0.5f * static_cast<float>(vxx[i] + vxx[i + 1] + vxx[i + 2]);
+    const float b = static_cast<float>(vxy[i] + vxy[i + 1] + vxy[i + 2]);
+    const float c = 0.5f * static_cast<float>(vyy[i] + vyy[i + 1] + vyy[i + 2]);
+    o[i] = (a + c) - std::sqrt((a - c) * (a - c) + b * b);
   }
 }
 
@@ -66,7 +93,15 @@ void minEigenScore(const cv::Mat& mono8, const cv::Rect& out_rect, cv::Mat* out,
   cv::copyMakeBorder(mono8(grad), padded, 1, 1, 1, 1, cv::BORDER_REFLECT_101);
   const int gw = w + 2;  // virtual gradient columns out_rect.x - 1 .. out_rect.x + w
   const int n = grad.width;
-  const bool remap_cols = grad.x != out_rect.x - 1 || n != gw;
+  // The gradient region is out_rect grown by one column on each side, less what leaves the
+  // image: 1 column mirrored at the left when `offset` is 1, at the right when offset + n < gw.
+  // Those are copies of the real column two to the inside (BORDER_REFLECT_101), so the real
+  // columns go straight into their place and the mirrored ones are copied after; a region that
+  // does not even hold those columns takes the general path, column by column.
+  const int offset = grad.x - (out_rect.x - 1);
+  const bool mirror_right = offset + n < gw;
+  const bool remap_cols = (offset == 1 && n < 2) || (mirror_right && gw - 3 < offset) ||
+                          offset + n < gw - 1;
   scratch->resize(static_cast<std::size_t>(gw) * 12 + static_cast<std::size_t>(n) * 3);
   std::int32_t* base = scratch->data();
   std::int32_t* ring[3][3];  // [slot][xx, xy, yy], gw entries each
@@ -86,14 +121,19 @@ void minEigenScore(const cv::Mat& mono8, const cv::Rect& out_rect, cv::Mat* out,
     const unsigned char* r0 = padded.ptr<unsigned char>(r);
     const unsigned char* r1 = padded.ptr<unsigned char>(r + 1);
     const unsigned char* r2 = padded.ptr<unsigned char>(r + 2);
-    std::int32_t* xx = remap_cols ? tmp[0] : ring[g % 3][0];
-    std::int32_t* xy = remap_cols ? tmp[1] : ring[g % 3][1];
-    std::int32_t* yy = remap_cols ? tmp[2] : ring[g % 3][2];
-    sobelProducts(r0, r1, r2, n, xx, xy, yy);
-    if (!remap_cols) return;
+    std::int32_t** slot = ring[g % 3];
+    if (!remap_cols) {
+      sobelProducts(r0, r1, r2, n, slot[0] + offset, slot[1] + offset, slot[2] + offset);
+      for (int q = 0; q < 3; ++q) {
+        if (offset == 1) slot[q][0] = slot[q][2];
+        if (mirror_right) slot[q][gw - 1] = slot[q][gw - 3];
+      }
+      return;
+    }
+    sobelProducts(r0, r1, r2, n, tmp[0], tmp[1], tmp[2]);
     for (int j = 0; j < gw; ++j) {
       const int c = reflect101(out_rect.x - 1 + j, cols) - grad.x;
-      for (int q = 0; q < 3; ++q) ring[g % 3][q][j] = tmp[q][c];
+      for (int q = 0; q < 3; ++q) slot[q][j] = tmp[q][c];
     }
   };
 
@@ -103,22 +143,9 @@ void minEigenScore(const cv::Mat& mono8, const cv::Rect& out_rect, cv::Mat* out,
   for (int y = 0; y < h; ++y) {
     gradientRow(y + 2);
     for (int q = 0; q < 3; ++q) {
-      const std::int32_t* __restrict p0 = ring[y % 3][q];
-      const std::int32_t* __restrict p1 = ring[(y + 1) % 3][q];
-      const std::int32_t* __restrict p2 = ring[(y + 2) % 3][q];
-      std::int32_t* __restrict v = vsum[q];
-      for (int i = 0; i < gw; ++i) v[i] = p0[i] + p1[i] + p2[i];
+      sumThreeRows(ring[y % 3][q], ring[(y + 1) % 3][q], ring[(y + 2) % 3][q], gw, vsum[q]);
     }
-    const std::int32_t* __restrict vxx = vsum[0];
-    const std::int32_t* __restrict vxy = vsum[1];
-    const std::int32_t* __restrict vyy = vsum[2];
-    float* __restrict o = out->ptr<float>(y);
-    for (int i = 0; i < w; ++i) {
-      const float a = 0.5f * static_cast<float>(vxx[i] + vxx[i + 1] + vxx[i + 2]);
-      const float b = static_cast<float>(vxy[i] + vxy[i + 1] + vxy[i + 2]);
-      const float c = 0.5f * static_cast<float>(vyy[i] + vyy[i + 1] + vyy[i + 2]);
-      o[i] = (a + c) - std::sqrt((a - c) * (a - c) + b * b);
-    }
+    scoreRow(vsum[0], vsum[1], vsum[2], w, out->ptr<float>(y));
   }
 }
 
@@ -136,7 +163,9 @@ bool anyNonZero(const cv::Mat& mask, const cv::Rect& r) {
 /// The largest score of @p score (CV_32F) in @p r at pixels where @p mask (CV_8UC1, or empty:
 /// everywhere) is non-zero; -inf when there is none. Eight running maxima, so that the compiler
 /// vectorizes the loop (a single one is a serial chain it must keep in order).
-double maxWhereUsable(const cv::Mat& score, const cv::Mat& mask, const cv::Rect& r) {
+__attribute__((target_clones("avx2", "default"))) double maxWhereUsable(const cv::Mat& score,
+                                                                       const cv::Mat& mask,
+                                                                       const cv::Rect& r) {
   constexpr int kLanes = 8;
   constexpr float kNone = -std::numeric_limits<float>::infinity();
   float lanes[kLanes];
@@ -159,6 +188,23 @@ double maxWhereUsable(const cv::Mat& score, const cv::Mat& mask, const cv::Rect&
   float best = kNone;
   for (const float l : lanes) best = l > best ? l : best;
   return best;
+}
+
+/// peak[i] = 1 where mid[i] is above @p threshold, not 0, not below any of its 8 neighbours
+/// (rows up, mid, down, readable at [-1, n]) and usable in @p mask (nullptr: everywhere).
+/// Branch-free, so that the compiler vectorizes it; the rare peaks are collected after.
+__attribute__((target_clones("avx2", "default"))) void markPeaks(
+    const float* up, const float* mid, const float* down, const unsigned char* mask, int n,
+    float threshold, unsigned char* __restrict peak) {
+  for (int i = 0; i < n; ++i) {
+    const float v = mid[i];
+    peak[i] = static_cast<unsigned char>(
+        (v > threshold) & (v != 0.0f) & (v >= up[i - 1]) & (v >= up[i]) & (v >= up[i + 1]) &
+        (v >= mid[i - 1]) & (v >= mid[i + 1]) & (v >= down[i - 1]) & (v >= down[i]) &
+        (v >= down[i + 1]));
+  }
+  if (mask == nullptr) return;
+  for (int i = 0; i < n; ++i) peak[i] &= static_cast<unsigned char>(mask[i] != 0);
 }
 
 cv::Rect grown(const cv::Rect& r, int by, const cv::Size& size) {
@@ -265,18 +311,8 @@ std::vector<cv::Point2f> ShiTomasiDetector::detect(const cv::Mat& mono8, const c
       const float* mid = score_.ptr<float>(y) + x0;
       const float* down = score_.ptr<float>(y + 1) + x0;
       unsigned char* peak = peak_row_.data();
-      // Branch-free, so that the compiler vectorizes it; the rare peaks are collected after.
-      for (int i = 0; i < n; ++i) {
-        const float v = mid[i];
-        peak[i] = static_cast<unsigned char>(
-            (v > threshold) & (v != 0.0f) & (v >= up[i - 1]) & (v >= up[i]) & (v >= up[i + 1]) &
-            (v >= mid[i - 1]) & (v >= mid[i + 1]) & (v >= down[i - 1]) & (v >= down[i]) &
-            (v >= down[i + 1]));
-      }
-      if (!mask.empty()) {
-        const unsigned char* m = mask.ptr<unsigned char>(y) + x0;
-        for (int i = 0; i < n; ++i) peak[i] &= static_cast<unsigned char>(m[i] != 0);
-      }
+      markPeaks(up, mid, down, mask.empty() ? nullptr : mask.ptr<unsigned char>(y) + x0, n,
+                threshold, peak);
       // Eight flags at a time: most words hold no peak.
       int i = 0;
       for (; i + 8 <= n; i += 8) {

@@ -108,7 +108,9 @@ TEST(ShiTomasi, ScoreIsOpenCVsMinEigenvalue) {
     // edges and corners too (the mirroring is the image's, not the rectangle's).
     for (const cv::Rect& r : {cv::Rect(0, 0, 40, 30), cv::Rect(img.cols - 33, 7, 33, 50),
                               cv::Rect(100, img.rows - 1, 200, 1), cv::Rect(300, 200, 1, 1),
-                              cv::Rect(img.cols - 5, img.rows - 5, 5, 5)}) {
+                              cv::Rect(img.cols - 5, img.rows - 5, 5, 5), cv::Rect(0, 5, 1, 3),
+                              cv::Rect(0, 0, 2, 2), cv::Rect(img.cols - 1, 3, 1, 4),
+                              cv::Rect(img.cols - 2, 0, 2, img.rows), cv::Rect(1, 9, 3, 3)}) {
       const cv::Mat part = vt::shiTomasiScore(img, r);
       EXPECT_EQ(cv::norm(part, ours(r), cv::NORM_INF), 0.0) << r;
     }
