@@ -1,5 +1,7 @@
 #include "vins/feature_tracker/clahe.h"
 
+#include "clahe_blend.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -22,7 +24,17 @@ typedef std::int32_t I4 __attribute__((vector_size(16)));
 
 /// Round to nearest, ties to even (what cvRound does in the default rounding mode) for
 /// 0 <= v < 2^22: adding 1.5 * 2^23 leaves no fraction bits, so the sum is rounded by the FPU.
-constexpr float kRoundMagic = 12582912.0f;
+constexpr float kRoundMagic = kClaheRoundMagic;
+
+/// True when the blend's AVX2 variant is built and the processor has AVX2.
+bool blendHasAvx2() {
+#if defined(VINS_HAVE_CLAHE_AVX2)
+  static const bool has = __builtin_cpu_supports("avx2") != 0;
+  return has;
+#else
+  return false;
+#endif
+}
 
 inline F4 loadF4(const float* p) {
   F4 v;
@@ -182,6 +194,12 @@ void Clahe::apply(const cv::Mat& mono8, cv::Mat* out) {
       return __builtin_convertvector((res + kRoundMagic) - kRoundMagic, I4);
     };
     int x = 0;
+#if defined(VINS_HAVE_CLAHE_AVX2)
+    if (!force_portable_ && blendHasAvx2()) {
+      x = claheBlendRowAvx2(
+          ClaheBlendRow{packed, base, xa_.data(), xa1_.data(), ya, ya1, src, dst, cols});
+    }
+#endif
 #if defined(__SSE2__)
     for (; x + 16 <= cols; x += 16) {
       const __m128i lo = _mm_packs_epi32(reinterpret_cast<__m128i>(blend4(x)),
