@@ -142,7 +142,9 @@ std::optional<PatchTemplate> makePatchTemplate(const cv::Mat& mono8, const cv::P
     steepest[k] -= sum_sd / static_cast<double>(n) + sum_sd_t * (dt / var_t);
     hessian.noalias() += steepest[k] * steepest[k].transpose();
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(hessian);
+  // Only the eigenvalues: the same iterations without accumulating the eigenvectors.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(hessian,
+                                                                       Eigen::EigenvaluesOnly);
   const double max_ev = eig.eigenvalues().maxCoeff();
   if (!(max_ev > 0.0) || eig.eigenvalues().minCoeff() < kMinHessianRatio * max_ev) {
     return std::nullopt;
