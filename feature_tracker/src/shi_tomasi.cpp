@@ -8,6 +8,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "vins/common/target_clones.h"
+
 namespace vins::tracker {
 
 namespace {
@@ -29,13 +31,11 @@ int reflect101(int i, int n) {
 
 // The loops below are plain array loops the compiler vectorizes; each function with them is
 // compiled for AVX2 (eight int32 or float lanes) and for the baseline (four), chosen at load time
-// (target_clones). Integer arithmetic and IEEE float operations without contraction give the same
-// bits in both.
-
+// (VINS_CLONES_AVX2, target_clones.h); both give the same bits.
 
 /// Sobel 3x3 gradients of the middle row of (r0, r1, r2) at columns 1 .. n, their products into
 /// xx, xy, yy [0, n).
-__attribute__((target_clones("avx2", "default"))) void sobelProducts(
+VINS_CLONES_AVX2 void sobelProducts(
     const unsigned char* __restrict r0, const unsigned char* __restrict r1,
     const unsigned char* __restrict r2, int n, std::int32_t* __restrict xx,
     std::int32_t* __restrict xy, std::int32_t* __restrict yy) {
@@ -51,7 +51,7 @@ __attribute__((target_clones("avx2", "default"))) void sobelProducts(
 }
 
 /// v = p0 + p1 + p2 over [0, n).
-__attribute__((target_clones("avx2", "default"))) void sumThreeRows(
+VINS_CLONES_AVX2 void sumThreeRows(
     const std::int32_t* __restrict p0, const std::int32_t* __restrict p1,
     const std::int32_t* __restrict p2, int n, std::int32_t* __restrict v) {
   for (int i = 0; i < n; ++i) v[i] = p0[i] + p1[i] + p2[i];
@@ -59,7 +59,7 @@ __attribute__((target_clones("avx2", "default"))) void sumThreeRows(
 
 /// One row of scores from the column sums of the three gradient products (n + 2 entries each):
 /// the 3x3 sums a, b, c and the smaller eigenvalue, see minEigenScore.
-__attribute__((target_clones("avx2", "default"))) void scoreRow(
+VINS_CLONES_AVX2 void scoreRow(
     const std::int32_t* __restrict vxx, const std::int32_t* __restrict vxy,
     const std::int32_t* __restrict vyy, int n, float* __restrict o) {
   for (int i = 0; i < n; ++i) {
@@ -163,9 +163,8 @@ bool anyNonZero(const cv::Mat& mask, const cv::Rect& r) {
 /// The largest score of @p score (CV_32F) in @p r at pixels where @p mask (CV_8UC1, or empty:
 /// everywhere) is non-zero; -inf when there is none. Eight running maxima, so that the compiler
 /// vectorizes the loop (a single one is a serial chain it must keep in order).
-__attribute__((target_clones("avx2", "default"))) double maxWhereUsable(const cv::Mat& score,
-                                                                       const cv::Mat& mask,
-                                                                       const cv::Rect& r) {
+VINS_CLONES_AVX2 double maxWhereUsable(const cv::Mat& score, const cv::Mat& mask,
+                                        const cv::Rect& r) {
   constexpr int kLanes = 8;
   constexpr float kNone = -std::numeric_limits<float>::infinity();
   float lanes[kLanes];
@@ -193,7 +192,7 @@ __attribute__((target_clones("avx2", "default"))) double maxWhereUsable(const cv
 /// peak[i] = 1 where mid[i] is above @p threshold, not 0, not below any of its 8 neighbours
 /// (rows up, mid, down, readable at [-1, n]) and usable in @p mask (nullptr: everywhere).
 /// Branch-free, so that the compiler vectorizes it; the rare peaks are collected after.
-__attribute__((target_clones("avx2", "default"))) void markPeaks(
+VINS_CLONES_AVX2 void markPeaks(
     const float* up, const float* mid, const float* down, const unsigned char* mask, int n,
     float threshold, unsigned char* __restrict peak) {
   for (int i = 0; i < n; ++i) {

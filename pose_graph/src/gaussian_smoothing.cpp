@@ -6,6 +6,8 @@
 #include <random>
 #include <stdexcept>
 
+#include "vins/common/target_clones.h"
+
 namespace vins::pose_graph {
 namespace {
 
@@ -60,10 +62,8 @@ inline void sumBlock(const float* taps, int k, int x, const Source& at, F8 (&acc
 /// dst[x] = sum_j taps[j] row(x + j - k / 2), x in [0, n): the row pass, through @p padded
 /// (n + k - 1 floats: the row in float, reflected at both ends). Exact in float (integers below
 /// 2^24). Compiled for AVX2 and for the baseline, chosen at load time.
-__attribute__((target_clones("avx2", "default"))) void filterRow(const std::uint8_t* row,
-                                                                 const float* taps, int k, int n,
-                                                                 float* __restrict padded,
-                                                                 float* __restrict dst) {
+VINS_CLONES_AVX2 void filterRow(const std::uint8_t* row, const float* taps, int k, int n,
+                                float* __restrict padded, float* __restrict dst) {
   const int radius = k / 2;
   for (int x = 0; x < n; ++x) padded[radius + x] = row[x];
   for (int i = 1; i <= radius; ++i) {
@@ -93,9 +93,8 @@ __attribute__((target_clones("avx2", "default"))) void filterRow(const std::uint
 /// out[x] = (sum_i taps[i] rows[i][x] + 2^15) >> 16: the column pass and OpenCV's rounding of
 /// its 16-fraction-bit sum to 8 bits (through @p sums, whose narrowing loop the compiler
 /// vectorizes: narrowing a vector variable lane by lane it does not).
-__attribute__((target_clones("avx2", "default"))) void filterColumns(
-    const float* const* rows, const float* taps, int k, int n, std::int32_t* __restrict sums,
-    std::uint8_t* __restrict out) {
+VINS_CLONES_AVX2 void filterColumns(const float* const* rows, const float* taps, int k, int n,
+                                    std::int32_t* __restrict sums, std::uint8_t* __restrict out) {
   const auto at = [rows](int i) { return rows[i]; };
   const auto round = [](const F8& acc, std::int32_t* dst) {
     const I8 v = __builtin_convertvector(acc + 32768.0f, I8) >> 16;

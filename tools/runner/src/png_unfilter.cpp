@@ -139,6 +139,14 @@ inline Bytes load16(const std::uint8_t* p) {
   return v;
 }
 
+/// Lane i of the result is lane idx[i] of the 32 lanes of (x, y): __builtin_shufflevector in
+/// Clang and GCC 12, __builtin_shuffle in older GCC (Ubuntu 20.04's GCC 9).
+#if defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 12)
+#define VINS_SHUFFLE_BYTES(x, y, ...) __builtin_shufflevector(x, y, __VA_ARGS__)
+#else
+#define VINS_SHUFFLE_BYTES(x, y, ...) __builtin_shuffle(x, y, Bytes{__VA_ARGS__})
+#endif
+
 inline Bytes bits(ByteMask m) { return reinterpret_cast<Bytes&>(m); }
 inline Bytes minLanes(Bytes x, Bytes y) { return x < y ? x : y; }
 inline Bytes maxLanes(Bytes x, Bytes y) { return x < y ? y : x; }
@@ -149,10 +157,10 @@ inline Bytes maxLanes(Bytes x, Bytes y) { return x < y ? y : x; }
 inline void interleaveRound(Bytes (&m)[16]) {
   Bytes t[16];
   for (int k = 0; k < 8; ++k) {
-    t[2 * k] = __builtin_shufflevector(m[k], m[k + 8], 0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21,
-                                       6, 22, 7, 23);
-    t[2 * k + 1] = __builtin_shufflevector(m[k], m[k + 8], 8, 24, 9, 25, 10, 26, 11, 27, 12, 28,
-                                           13, 29, 14, 30, 15, 31);
+    t[2 * k] = VINS_SHUFFLE_BYTES(m[k], m[k + 8], 0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6,
+                                  22, 7, 23);
+    t[2 * k + 1] = VINS_SHUFFLE_BYTES(m[k], m[k + 8], 8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13,
+                                      29, 14, 30, 15, 31);
   }
   for (int k = 0; k < 16; ++k) m[k] = t[k];
 }
@@ -220,8 +228,8 @@ void unfilterBlock(const std::uint8_t* raw, int cols, const std::uint8_t* above_
     for (int r = 0; r < kBlockRows; ++r) tile[r] = load16(skewed[r] + t0);
     transpose16(tile);  // tile[j][r]: row r's filtered byte t0 + j - r
     for (int j = 0; j < kBlockRows; ++j) {
-      Bytes above = __builtin_shufflevector(left, zero, 16, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11,
-                                            12, 13, 14);
+      Bytes above =
+          VINS_SHUFFLE_BYTES(left, zero, 16, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14);
       above |= Bytes{above_padded[t0 + j]};
       Bytes v = tile[j] + predictLanes(left, above, above_left, masks);
       if (t0 == 0) v &= started[j];
