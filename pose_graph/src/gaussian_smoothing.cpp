@@ -126,9 +126,9 @@ GaussianSmoother::GaussianSmoother(int kernel_px, double sigma_px)
   if (kernel_px <= 0 || kernel_px % 2 == 0 || !(sigma_px > 0.0)) {
     throw std::invalid_argument("GaussianSmoother: the kernel must be odd and > 0, sigma > 0");
   }
-  // An impulse row of 255 in a black image: column c of the result at row c + i - radius is
-  // round(255 k_i / 256) = k_i for k_i < 128 (OpenCV's filter is symmetric and the same along
-  // both axes for one sigma, so the rows give the kernel).
+  // An impulse row of 255 in a black image: down any column of the result, row
+  // side / 2 - radius + i reads round(255 k_i / 256), which is k_i for k_i < 127 (one sigma
+  // for both axes: the same kernel along the rows).
   const int radius = kernel_px / 2;
   const int side = 2 * kernel_px + 1;
   cv::Mat impulse = cv::Mat::zeros(side, side, CV_8UC1);
@@ -143,6 +143,13 @@ GaussianSmoother::GaussianSmoother(int kernel_px, double sigma_px)
     sum += tap;
   }
   if (sum != 256) return;
+  // The passes add the taps' pairs first: symmetric, as a Gaussian's. Below 127 a tap times a
+  // pair of row sums (at most 2 * 255 * 256) stays below 2^24, exact in float.
+  for (int i = 0; i < radius; ++i) {
+    if (taps[static_cast<std::size_t>(i)] != taps[static_cast<std::size_t>(kernel_px - 1 - i)]) {
+      return;
+    }
+  }
   // The whole filter against OpenCV's on noise (every tap and the rounding in play) and on a
   // white image (the largest sums), sizes with borders on every side.
   taps_ = taps;

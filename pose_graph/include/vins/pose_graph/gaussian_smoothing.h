@@ -12,10 +12,10 @@
 /// matter: the result is OpenCV's to the bit.
 ///
 /// The kernel is OpenCV's own, read once at construction from a blurred impulse (each tap is
-/// below 128 for the kernels this accepts, so the rounding of the read loses nothing), and the
-/// whole filter is then compared with cv::GaussianBlur on a noise image. A kernel that cannot be
-/// read that way, a failed comparison, or an image smaller than the kernel leaves the work to
-/// cv::GaussianBlur.
+/// below 127 for the kernels this accepts, so the rounding of the read loses nothing), and the
+/// whole filter is then compared with cv::GaussianBlur on noise and white images. A kernel that
+/// cannot be read that way or is not symmetric, a failed comparison, or an image smaller than
+/// the kernel leaves the work to cv::GaussianBlur.
 
 #include <opencv2/core.hpp>
 #include <vector>
