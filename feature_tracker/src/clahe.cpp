@@ -1,6 +1,7 @@
 #include "vins/feature_tracker/clahe.h"
 
 #include "clahe_blend.h"
+#include "vins/common/avx2_dispatch.h"
 
 #include <algorithm>
 #include <cmath>
@@ -22,15 +23,10 @@ constexpr int kBins = 256;
 typedef float F4 __attribute__((vector_size(16)));
 typedef std::int32_t I4 __attribute__((vector_size(16)));
 
-/// Round to nearest, ties to even (what cvRound does in the default rounding mode) for
-/// 0 <= v < 2^22: adding 1.5 * 2^23 leaves no fraction bits, so the sum is rounded by the FPU.
-constexpr float kRoundMagic = kClaheRoundMagic;
-
 /// True when the blend's AVX2 variant is built and the processor has AVX2.
 bool blendHasAvx2() {
 #if defined(VINS_HAVE_CLAHE_AVX2)
-  static const bool has = __builtin_cpu_supports("avx2") != 0;
-  return has;
+  return common::cpuHasAvx2();
 #else
   return false;
 #endif
@@ -191,7 +187,7 @@ void Clahe::apply(const cv::Mat& mono8, cv::Mat* out) {
       const F4 xa = loadF4(xa_.data() + x0);
       const F4 xa1 = loadF4(xa1_.data() + x0);
       const F4 res = (ul * xa1 + ur * xa) * ya1 + (ll * xa1 + lr * xa) * ya;
-      return __builtin_convertvector((res + kRoundMagic) - kRoundMagic, I4);
+      return __builtin_convertvector((res + kClaheRoundMagic) - kClaheRoundMagic, I4);
     };
     int x = 0;
 #if defined(VINS_HAVE_CLAHE_AVX2)

@@ -19,11 +19,13 @@ struct ClaheBlendRow {
   int cols;
 };
 
-/// cvRound's ties-to-even for 0 <= v < 2^22: adding 1.5 * 2^23 leaves no fraction bits.
+/// Round to nearest, ties to even (what cvRound does in the default rounding mode) for
+/// 0 <= v < 2^22: adding 1.5 * 2^23 leaves no fraction bits, so the sum is rounded by the FPU.
 constexpr float kClaheRoundMagic = 12582912.0f;
 
-/// Blends the row's first cols / 16 * 16 pixels with AVX2 (eight lanes, hardware gathers for the
-/// words), the same bytes as the portable loop; returns how many it blended. Only in builds for
+/// Blends the row's first cols / 16 * 16 pixels with AVX2 (eight lanes; the words read one by
+/// one, faster than a hardware gather on Zen 2), the same bytes as the portable loop; returns how
+/// many it blended. Only in builds for
 /// x86-64 (clahe_avx2.cpp) and only to be called when the processor has AVX2.
 int claheBlendRowAvx2(const ClaheBlendRow& row);
 

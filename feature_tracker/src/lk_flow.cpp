@@ -4,6 +4,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "lk_flow_kernel.h"
+#include "vins/common/avx2_dispatch.h"
 
 namespace vins::tracker {
 
@@ -19,7 +20,7 @@ using TrackPoint = bool (*)(const LkLevelView*, const LkKernelParams&, float, fl
 
 TrackPoint pickVariant() {
 #if defined(VINS_HAVE_LK_AVX2)
-  if (__builtin_cpu_supports("avx2")) return &lkTrackPointAvx2;
+  if (common::cpuHasAvx2()) return &lkTrackPointAvx2;
 #endif
   return &lkTrackPointPortable;
 }

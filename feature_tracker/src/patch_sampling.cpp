@@ -1,6 +1,7 @@
 #include "vins/feature_tracker/patch_sampling.h"
 
 #include "patch_sampling_kernel.h"
+#include "vins/common/avx2_dispatch.h"
 
 namespace vins::tracker {
 
@@ -10,8 +11,7 @@ void samplePatchPortable(const PatchSampleInput& in, PatchSampleSums* out) {
 
 bool patchSamplingHasAvx2() {
 #if defined(VINS_HAVE_PATCH_SAMPLING_AVX2)
-  static const bool has = __builtin_cpu_supports("avx2") != 0;
-  return has;
+  return common::cpuHasAvx2();
 #else
   return false;
 #endif

@@ -8,7 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "vins/common/target_clones.h"
+#include "vins/common/avx2_dispatch.h"
 
 namespace vins::tracker {
 
@@ -31,7 +31,7 @@ int reflect101(int i, int n) {
 
 // The loops below are plain array loops the compiler vectorizes; each function with them is
 // compiled for AVX2 (eight int32 or float lanes) and for the baseline (four), chosen at load time
-// (VINS_CLONES_AVX2, target_clones.h); both give the same bits.
+// (VINS_CLONES_AVX2, avx2_dispatch.h); both give the same bits.
 
 /// Sobel 3x3 gradients of the middle row of (r0, r1, r2) at columns 1 .. n, their products into
 /// xx, xy, yy [0, n).

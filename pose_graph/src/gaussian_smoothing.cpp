@@ -5,8 +5,9 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <stdexcept>
+#include <utility>
 
-#include "vins/common/target_clones.h"
+#include "vins/common/avx2_dispatch.h"
 
 namespace vins::pose_graph {
 namespace {
