@@ -2,6 +2,8 @@
 
 #include <cstdint>
 #include <cstring>
+#include <map>
+#include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <stdexcept>
@@ -127,6 +129,23 @@ GaussianSmoother::GaussianSmoother(int kernel_px, double sigma_px)
   if (kernel_px <= 0 || kernel_px % 2 == 0 || !(sigma_px > 0.0)) {
     throw std::invalid_argument("GaussianSmoother: the kernel must be odd and > 0, sigma > 0");
   }
+  // Reading and checking the kernel takes about 0.1 ms, and extractKeyframeFeatures builds a
+  // BriefExtractor, so a smoother, per keyframe: the outcome is kept per (kernel, sigma).
+  static std::mutex mutex;
+  static std::map<std::pair<int, double>, std::vector<float>> known;
+  const std::lock_guard<std::mutex> lock(mutex);
+  const auto key = std::make_pair(kernel_px, sigma_px);
+  const auto it = known.find(key);
+  if (it != known.end()) {
+    taps_ = it->second;
+    return;
+  }
+  readAndCheckTaps();
+  known.emplace(key, taps_);
+}
+
+void GaussianSmoother::readAndCheckTaps() {
+  const int kernel_px = kernel_px_;
   // An impulse row of 255 in a black image: down any column of the result, row
   // side / 2 - radius + i reads round(255 k_i / 256), which is k_i for k_i < 127 (one sigma
   // for both axes: the same kernel along the rows).

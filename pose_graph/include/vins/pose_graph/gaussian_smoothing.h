@@ -11,11 +11,12 @@
 /// integer below 2^24, so float lanes hold them exactly and the order of the additions does not
 /// matter: the result is OpenCV's to the bit.
 ///
-/// The kernel is OpenCV's own, read once at construction from a blurred impulse (each tap is
-/// below 127 for the kernels this accepts, so the rounding of the read loses nothing), and the
-/// whole filter is then compared with cv::GaussianBlur on noise and white images. A kernel that
-/// cannot be read that way or is not symmetric, a failed comparison, or an image smaller than
-/// the kernel leaves the work to cv::GaussianBlur.
+/// The kernel is OpenCV's own, read from a blurred impulse (each tap is below 127 for the
+/// kernels this accepts, so the rounding of the read loses nothing), and the whole filter is then
+/// compared with cv::GaussianBlur on noise and white images; both once per kernel and sigma in a
+/// process (about 0.1 ms), at the first construction. A kernel that cannot be read that way or is
+/// not symmetric, a failed comparison, or an image smaller than the kernel leaves the work to
+/// cv::GaussianBlur.
 
 #include <opencv2/core.hpp>
 #include <vector>
@@ -37,6 +38,9 @@ class GaussianSmoother {
   const std::vector<float>& taps() const { return taps_; }
 
  private:
+  /// Sets taps_ to OpenCV's kernel when it can be read and the own filter then matches OpenCV's
+  /// on the check images; leaves them empty otherwise.
+  void readAndCheckTaps();
   cv::Mat applyOwn(const cv::Mat& mono8) const;
   cv::Mat applyOpenCV(const cv::Mat& mono8) const;
 
