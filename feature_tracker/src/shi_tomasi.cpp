@@ -96,12 +96,12 @@ void minEigenScore(const cv::Mat& mono8, const cv::Rect& out_rect, cv::Mat* out,
   // The gradient region is out_rect grown by one column on each side, less what leaves the
   // image: 1 column mirrored at the left when `offset` is 1, at the right when offset + n < gw.
   // Those are copies of the real column two to the inside (BORDER_REFLECT_101), so the real
-  // columns go straight into their place and the mirrored ones are copied after; a region that
-  // does not even hold those columns takes the general path, column by column.
+  // columns go straight into their place and the mirrored ones are copied after. Only a region
+  // of one real column (a one-column image) does not hold that column: it takes the general
+  // path, column by column.
   const int offset = grad.x - (out_rect.x - 1);
   const bool mirror_right = offset + n < gw;
-  const bool remap_cols = (offset == 1 && n < 2) || (mirror_right && gw - 3 < offset) ||
-                          offset + n < gw - 1;
+  const bool remap_cols = n < 2;
   scratch->resize(static_cast<std::size_t>(gw) * 12 + static_cast<std::size_t>(n) * 3);
   std::int32_t* base = scratch->data();
   std::int32_t* ring[3][3];  // [slot][xx, xy, yy], gw entries each

@@ -117,6 +117,20 @@ TEST(ShiTomasi, ScoreIsOpenCVsMinEigenvalue) {
   }
   EXPECT_THROW(vt::shiTomasiScore(testImages()[0], cv::Rect(-1, 0, 10, 10)),
                std::invalid_argument);
+  // Images of one to three columns: the one-column one takes the column-by-column mirroring,
+  // the others mirror one column at each side.
+  for (const int cols : {1, 2, 3}) {
+    const cv::Mat img = testImages()[0](cv::Rect(200, 100, cols, 40)).clone();
+    const cv::Mat ours = vt::shiTomasiScore(img, cv::Rect(0, 0, cols, 40));
+    cv::Mat ref;
+    cv::cornerMinEigenVal(img, ref, 3, 3);
+    for (int y = 0; y < img.rows; ++y) {
+      for (int x = 0; x < cols; ++x) {
+        EXPECT_NEAR(ours.at<float>(y, x) * scale * scale, ref.at<float>(y, x), 1e-6)
+            << cols << " columns, (" << x << ", " << y << ")";
+      }
+    }
+  }
 }
 
 TEST(ShiTomasi, CornersAgreeWithOpenCV) {
