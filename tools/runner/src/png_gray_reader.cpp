@@ -1,7 +1,5 @@
 #include "vins/runner/png_gray_reader.h"
 
-#include "vins/runner/png_unfilter.h"
-
 #include <fcntl.h>
 #include <libdeflate.h>
 #include <sys/stat.h>
@@ -9,6 +7,8 @@
 
 #include <cerrno>
 #include <cstring>
+
+#include "vins/runner/png_unfilter.h"
 
 namespace vins::runner {
 

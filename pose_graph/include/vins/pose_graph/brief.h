@@ -13,9 +13,10 @@
 /// every platform; its checksum is briefPatternChecksum().
 ///
 /// Smoothing: a 9 x 9 Gaussian kernel with sigma 2 px (as the BRIEF paper recommends), border
-/// reflected (cv::BORDER_REFLECT_101), cv::GaussianBlur's bytes (GaussianSmoother). A keypoint is described at its nearest pixel; points closer
-/// than kBriefMaxOffsetPx = 23 px to the image border (so that some test would leave the image)
-/// are dropped: describe() returns false for them.
+/// reflected (cv::BORDER_REFLECT_101), cv::GaussianBlur's bytes (GaussianSmoother). A keypoint
+/// is described at its nearest pixel; points closer than kBriefMaxOffsetPx = 23 px to the image
+/// border (so that some test would leave the image) are dropped: describe() returns false for
+/// them.
 
 #include <array>
 #include <cstdint>
