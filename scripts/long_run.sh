@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The long run (issue #9, not in CI): a 30-minute generated sequence that loops through the hall
+# The long run (not in CI): a 30-minute generated sequence that loops through the hall
 # (preset loop_long, 25 s laps), vins_run on it with loop closure, the resident memory of the
 # process sampled every 5 s, then the checks:
 #   - memory: RSS at the end minus RSS after the first minute of data < 10 % of the latter;

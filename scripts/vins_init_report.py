@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Evaluates vins' visual-inertial initialization against ground truth (issue #6).
+"""Evaluates vins' visual-inertial initialization against ground truth.
 
 Usage: vins_init_report.py <initialization.json | run output folder> <gt csv | folder with mav0>
                            [--index N] [--window aligned|optimized] [--json OUT]
@@ -51,7 +51,7 @@ GT_RELPATHS = (
 )
 #: Ground-truth positions spreading less than this [m] make the Sim(3) scale meaningless.
 MIN_SPREAD_M = 0.01
-#: Issue #6's targets.
+#: The targets --check applies unless a --max-* option changes them.
 DEFAULT_TARGETS = {
     "max_delay_s": 3.0,
     "max_scale_pct": 3.0,

@@ -1,4 +1,4 @@
-# Fuzzing (issue #9). Two libFuzzer targets, built only with VINS_BUILD_FUZZERS and clang
+# Fuzzing. Two libFuzzer targets, built only with VINS_BUILD_FUZZERS and clang
 # (scripts/fuzz.sh configures build/fuzz that way and runs them):
 #   fuzz_config    the bytes as a YAML config through every start-up reader (fuzz_config.cpp)
 #   fuzz_messages  the bytes as serialized ROS messages through the nodes' conversions and guards

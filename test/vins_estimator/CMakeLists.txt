@@ -22,7 +22,7 @@ vins_add_gtest(vins_estimator_initialization_test
   LIBS vins_estimator vins_sim)
 vins_add_gtest(vins_estimator_sim_test SOURCES test_estimator_sim.cpp
   LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)
-# Issue #6: the initialization report, its accuracy, failure recovery (generated features, no
+# The initialization report, its accuracy, failure recovery (generated features, no
 # rendering).
 vins_add_gtest(vins_estimator_init_report_test
   SOURCES test_estimator_init_report.cpp test_estimator_recovery.cpp
@@ -33,9 +33,9 @@ vins_add_gtest(vins_estimator_relocalization_test SOURCES test_estimator_relocal
 # The estimator's map outputs (keyframe_point, history_cloud) against the generated walls.
 vins_add_gtest(vins_estimator_outputs_test SOURCES test_estimator_outputs.cpp
   LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)
-# Issue #5: rolling shutter end to end (features read row by row on generated data).
+# Rolling shutter end to end (features read row by row on generated data).
 vins_add_gtest(vins_estimator_rolling_shutter_test SOURCES test_estimator_rolling_shutter.cpp
   LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)
-# Issue #9: motion faults (a pure-rotation segment, a 30 s hover) on generated features.
+# Motion faults (a pure-rotation segment, a 30 s hover) on generated features.
 vins_add_gtest(vins_estimator_motion_test SOURCES test_estimator_motion.cpp
   LIBS vins_estimator vins_sim vins_sim_sequence vins_test_common)

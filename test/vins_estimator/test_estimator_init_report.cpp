@@ -1,6 +1,6 @@
-// The initialization report (issue #6) on generated features and IMU (no rendering): what it
+// The initialization report on generated features and IMU (no rendering): what it
 // records, and the accuracy of the visual-inertial initialization from a moving start against
-// the issue's targets (within 3 s of motion, scale < 3 %, gravity < 1 deg, gyroscope bias
+// fixed targets (within 3 s of motion, scale < 3 %, gravity < 1 deg, gyroscope bias
 // < 0.005 rad/s, velocity < 0.1 m/s RMS), with the definitions of scripts/vins_init_report.py.
 #include <gtest/gtest.h>
 
@@ -89,7 +89,7 @@ struct Target {
 /// SfM windows then jitter by 0.3-0.6 mm after a Sim(3) fit, as on /tmp/seq_* with the real
 /// tracker, 0.2-0.8 mm) and an accelerometer bias that starts at zero and walks
 /// (vins_sim_generate's IMU). The harness' defaults (0.5 px on walls 4-5 m away, a 0.037 m/s^2
-/// initial bias) are harsher: see ScaleGateWaitsForAnInformativeWindow and the report of issue #6.
+/// initial bias) are harsher: see ScaleGateWaitsForAnInformativeWindow.
 vins_test::SimRunOptions renderedLike(const Target& target) {
   vins_test::SimRunOptions o;
   o.preset = target.preset;

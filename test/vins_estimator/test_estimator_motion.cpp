@@ -1,4 +1,4 @@
-// Motion fault cases (issue #9) on generated features and IMU: a pure-rotation segment (the body
+// Motion fault cases on generated features and IMU: a pure-rotation segment (the body
 // stays in place and keeps turning: no new triangulation) and a 30 s hover (no motion at all: no
 // parallax, no excitation). Neither must reset or diverge; the estimate must stay still where the
 // body is still.

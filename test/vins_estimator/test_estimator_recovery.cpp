@@ -1,4 +1,4 @@
-// Failure detection, reset and re-initialization (issue #6) on generated features and IMU with
+// Failure detection, reset and re-initialization on generated features and IMU with
 // injected faults: an accelerometer bias jump, a gross IMU fault, a 10 m position jump in the
 // IMU, a tracker restart after a data gap, frames without features, 5 textureless seconds, a
 // burst of garbage features; and the rotation calibration (estimate_extrinsic 2) from a wrong

@@ -1,8 +1,8 @@
-// Tightly coupled relocalization (seed 003 section VII-C): a loop's matched features, observed in
-// an old keyframe at a known true pose, enter one window solve. The solve must recover where the
-// old keyframe is seen from the query frame (the loop's relative pose, which the pose graph then
-// uses) and the 4-DOF drift between the VIO world and the pose graph's, and must count and ignore
-// requests it cannot use.
+// Tightly coupled relocalization (the VINS-Mono T-RO paper, section VII-C): a loop's matched
+// features, observed in an old keyframe at a known true pose, enter one window solve. The solve
+// must recover where the old keyframe is seen from the query frame (the loop's relative pose, which
+// the pose graph then uses) and the 4-DOF drift between the VIO world and the pose graph's, and
+// must count and ignore requests it cannot use.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>

@@ -1,6 +1,6 @@
-// Rolling shutter end to end (issue #5): generated features read row by row (the harness's
-// rolling_shutter_tr_s: row v of a frame at stamp + td + tr (v - rows/2) / rows, the estimator's and
-// VINS-Mono's convention), fed to the sliding window with rolling_shutter on or off.
+// Rolling shutter end to end: generated features read row by row (the harness's
+// rolling_shutter_tr_s: row v of a frame at stamp + td + tr (v - rows/2) / rows, the estimator's
+// and VINS-Mono's convention), fed to the sliding window with rolling_shutter on or off.
 //
 // The window starts from the true states (EstimatorOptions::external_initializer), so the numbers
 // measure the window's model only: the visual-inertial initialization, like the original's,

@@ -103,7 +103,7 @@ void Estimator::processImu(double dt_s, const Eigen::Vector3d& acc, const Eigen:
     s.pre->push(dt_s, acc, gyr);
     if (initializing) pre_since_last_frame_->push(dt_s, acc, gyr);
     // Midpoint propagation of the newest state: the prediction the optimization starts from
-    // (seed 000 eq. 7, in the world frame).
+    // (Yibin Wu's derivation, eq. 7, in the world frame).
     const Eigen::Vector3d a0 = s.R * (acc_0_ - s.ba) + g_w_;
     const Eigen::Vector3d w = 0.5 * (gyr_0_ + gyr) - s.bg;
     s.R = (Eigen::Quaterniond(s.R) * deltaQ(w * dt_s)).normalized().toRotationMatrix();

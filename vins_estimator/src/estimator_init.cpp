@@ -1,6 +1,6 @@
-// Estimator: initialization from an unknown moving start (seed 003 section V): vision-only SfM
-// over the window, PnP for the frames between keyframes, visual-inertial alignment (gyroscope
-// bias, velocities, gravity, scale), and the rotation into the gravity-aligned world.
+// Estimator: initialization from an unknown moving start (the VINS-Mono T-RO paper, section V):
+// vision-only SfM over the window, PnP for the frames between keyframes, visual-inertial alignment
+// (gyroscope bias, velocities, gravity, scale), and the rotation into the gravity-aligned world.
 #include "vins/estimator/estimator.h"  // Eigen before OpenCV's Eigen helpers
 
 #include <iostream>

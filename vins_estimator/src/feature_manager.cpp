@@ -84,7 +84,8 @@ void FeatureManager::triangulate(const std::vector<Eigen::Matrix3d>& R_w_b,
   for (FeatureTrack& t : tracks_) {
     if (!isUsable(t) || t.depth_m > 0.0) continue;
     // Each observation x_j (normalized) of X (in the start camera i) gives two rows of
-    // A X_h = 0 with P_j = [R_cj_ci | t_cj_ci] (seed 003 / the original's triangulation).
+    // A X_h = 0 with P_j = [R_cj_ci | t_cj_ci] (the VINS-Mono T-RO paper / the original's
+    // triangulation).
     const std::size_t i = static_cast<std::size_t>(t.start_frame);
     const Eigen::Matrix3d R_w_ci = R_w_b[i] * R_b_c;
     const Eigen::Vector3d p_w_ci = R_w_b[i] * p_b_c + p_w_b[i];

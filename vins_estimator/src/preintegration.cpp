@@ -50,8 +50,8 @@ void midpointStep(const PreintegratedDelta& in, double dt, const Eigen::Vector3d
                   const Eigen::Vector3d& gyr1, const Eigen::Vector3d& ba,
                   const Eigen::Vector3d& bg, PreintegratedDelta* out, Matrix15d* F,
                   Matrix15x18d* V) {
-  // Seed 000 eq. 7 (midpoint): rotation with the mean rate, then the mean of the two rotated
-  // specific forces.
+  // Yibin Wu's derivation, eq. 7 (midpoint): rotation with the mean rate, then the mean of the two
+  // rotated specific forces.
   const Eigen::Vector3d w = 0.5 * (gyr0 + gyr1) - bg;
   const Eigen::Vector3d phi = w * dt;
   const Eigen::Quaterniond dq = expQuaternion(phi);

@@ -1,5 +1,6 @@
-// Estimator: the nonlinear optimization of the window (seed 003 section VI, eq. 14) and the
-// marginalization that turns the dropped states into a prior (eqs 61-64 of seed 000).
+// Estimator: the nonlinear optimization of the window (the VINS-Mono T-RO paper, section VI,
+// eq. 14) and the marginalization that turns the dropped states into a prior (Yibin Wu's
+// derivation, eqs 61-64).
 #include <ceres/ceres.h>
 
 #include <Eigen/Cholesky>
@@ -67,11 +68,11 @@ void Estimator::toParameterBlocks() {
 }
 
 void Estimator::fromParameterBlocks() {
-  // The window's yaw and position are unobservable (seed 003 section VI): hold them at the
-  // pre-solve first pose, as the original's double2vector does. The yaw part is taken as the
-  // rotation about world z nearest to R0 R0'^T, which stays well defined for EuRoC's mounting
-  // (IMU x axis up), where the original's yaw-pitch-roll extraction sits at its pitch = 90 deg
-  // singularity and falls back to the full rotation.
+  // The window's yaw and position are unobservable (the VINS-Mono T-RO paper, section VI): hold
+  // them at the pre-solve first pose, as the original's double2vector does. The yaw part is taken
+  // as the rotation about world z nearest to R0 R0'^T, which stays well defined for EuRoC's
+  // mounting (IMU x axis up), where the original's yaw-pitch-roll extraction sits at its pitch =
+  // 90 deg singularity and falls back to the full rotation.
   const Slot& first = slots_[0];
   const Eigen::Matrix3d R0_opt = rotationOf(para_pose_[0].data());
   const Eigen::Vector3d p0_opt = Eigen::Map<const Eigen::Vector3d>(para_pose_[0].data());
@@ -129,8 +130,8 @@ int Estimator::addRelocalizationTerms(WindowProblem* problem, const ceres::LossF
     if (p.old_norm.allFinite()) old_norm[p.feature_id] = p.old_norm;
   }
   // Every solved window feature anchored at or before the query frame and matched in the old
-  // keyframe: seen from its anchor frame i, observed in the old keyframe (seed 003 eq. 18's
-  // retrieved-feature terms, the same residual as eq. 17).
+  // keyframe: seen from its anchor frame i, observed in the old keyframe (the VINS-Mono T-RO
+  // paper's eq. 18 retrieved-feature terms, the same residual as eq. 17).
   struct Term {
     const FeatureTrack* track;
     double* inv_depth;
@@ -419,7 +420,7 @@ void Estimator::marginalize(
   }
 
   // MARGIN_SECOND_NEW: only the prior's hold on the dropped frame's pose is marginalized; its
-  // visual terms are simply discarded (seed 002 section 6).
+  // visual terms are simply discarded (Cui Huakun's notes, section 6).
   if (!prior_) return;
   const std::vector<int> drop = prior_->indicesOf({para_pose_[n - 1].data()});
   if (drop.empty()) return;

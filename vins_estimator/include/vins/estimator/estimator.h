@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// @brief The sliding-window visual-inertial estimator (seed 003 section VI): the window of
-/// window_size keyframes plus the newest frame, its initialization, its nonlinear optimization
-/// over IMU, visual and prior factors, marginalization, failure detection and the outputs.
+/// @brief The sliding-window visual-inertial estimator (the VINS-Mono T-RO paper, section VI): the
+/// window of window_size keyframes plus the newest frame, its initialization, its nonlinear
+/// optimization over IMU, visual and prior factors, marginalization, failure detection and the
+/// outputs.
 ///
 /// Frames carry image stamps t_ns; the state of a frame is at t_ns + td on the IMU clock. The
 /// caller (MeasurementSynchronizer in a node or the offline runner) feeds every frame with the
@@ -96,7 +97,7 @@ enum class InitRejection {
 };
 const char* initRejectionName(InitRejection reason);
 
-/// @brief What the estimator knew when an initialization succeeded (issue #6): the window right
+/// @brief What the estimator knew when an initialization succeeded: the window right
 /// after the visual-inertial alignment and again after the first optimization, the alignment's
 /// scale and gyroscope bias, and why the tries before it were rejected. Stamps are image stamps;
 /// a state's IMU time is t_ns + td_s.
@@ -141,7 +142,7 @@ struct EstimatorOptions {
   FailureThresholds failure;
   /// The gate of each new frame against the window while tracking (ours; the original has none).
   FrameConsistencyParams frame_consistency;
-  double visual_loss_scale = 1.0;   ///< Huber scale of the visual terms (seed 003 eq. 15)
+  double visual_loss_scale = 1.0;   ///< Huber scale of the visual terms (VINS-Mono paper, eq. 15)
   double init_interval_s = 0.1;     ///< initialization tried at most this often
   /// The alignment is refused when the window's IMU excitation (std of the mean specific force
   /// per interval) is below this [m/s^2]: the check the original computes with a never-reset
@@ -151,7 +152,7 @@ struct EstimatorOptions {
   /// (AlignmentResult::scale_rel_std) exceeds this; 0 disables the check.
   double max_scale_rel_std = 0.0;
   /// Formulation of the linear alignment (see ScaleFormulation). kInverseScale removes the
-  /// original's bias towards small scales (issue #6: on generated features, 1 s windows at
+  /// original's bias towards small scales (on generated features, 1 s windows at
   /// 0.1-0.5 px, scale errors of -3 % to -66 % became -1 % to -19 %); on the rendered sequences
   /// both give the same tracking. The default stays the original's.
   ScaleFormulation alignment_formulation = ScaleFormulation::kScale;

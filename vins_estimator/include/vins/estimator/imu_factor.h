@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// @brief The IMU factor of the sliding window (paper eq. 16, seed 000 eqs 44-49).
+/// @brief The IMU factor of the sliding window (paper eq. 16, Yibin Wu's derivation, eqs 44-49).
 
 #include <ceres/sized_cost_function.h>
 

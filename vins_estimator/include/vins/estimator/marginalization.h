@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// @brief Marginalization of the sliding window into a linear prior (seed 000 eqs 61-64, seed 002
-/// section 6).
+/// @brief Marginalization of the sliding window into a linear prior (Yibin Wu's derivation,
+/// eqs 61-64; Cui Huakun's notes, section 6).
 ///
 /// Given residual blocks r_k(x) (any ceres::CostFunction, optionally robustified by a
 /// ceres::LossFunction) over parameter blocks split into "dropped" (x_m) and "kept" (x_r):
@@ -53,9 +53,9 @@
 ///     window is full), marginalize, and shift with pose_N -> pose_{N-1}, all other kept blocks
 ///     to themselves.
 ///
-/// FEJ: as in the original (seed 002 section 6.4), the kept states are later relinearized by the
-/// other factors while the prior stays linearized at x0; MarginalizationFactor evaluates
-/// r* + J* Minus(x, x0) with the exact derivative of Minus, it does not re-expand J*.
+/// FEJ: as in the original (Cui Huakun's notes, section 6.4), the kept states are later
+/// relinearized by the other factors while the prior stays linearized at x0; MarginalizationFactor
+/// evaluates r* + J* Minus(x, x0) with the exact derivative of Minus, it does not re-expand J*.
 
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>

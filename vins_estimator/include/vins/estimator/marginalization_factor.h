@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// @brief The prior left by marginalization as a Ceres cost function (seed 000 eq. 64).
+/// @brief The prior left by marginalization as a Ceres cost function (Yibin Wu's
+/// derivation, eq. 64).
 
 #include <ceres/cost_function.h>
 

@@ -4,11 +4,11 @@
 /// order), perturbed as p + dp and q ⊗ [1, dtheta/2] (right multiplication, half angle).
 ///
 /// Factors in this project derive their Jacobians with respect to that tangent perturbation
-/// (dp, dtheta), as the seeds do (seed 000 appendix, seed 002 section 3). Ceres wants Jacobians
-/// with respect to the 7 ambient coordinates; ambientJacobian() converts with the Minus
-/// Jacobian, so that J_ambient * PlusJacobian = J_tangent exactly. Unlike the original's
-/// LocalParameterization (whose ComputeJacobian is a fake identity), PlusJacobian and
-/// MinusJacobian here are the true derivatives, so Ceres' manifold invariants hold and
+/// (dp, dtheta), as the derivations do (Yibin Wu's derivation, appendix; Cui Huakun's notes,
+/// section 3). Ceres wants Jacobians with respect to the 7 ambient coordinates; ambientJacobian()
+/// converts with the Minus Jacobian, so that J_ambient * PlusJacobian = J_tangent exactly. Unlike
+/// the original's LocalParameterization (whose ComputeJacobian is a fake identity), PlusJacobian
+/// and MinusJacobian here are the true derivatives, so Ceres' manifold invariants hold and
 /// GradientChecker works on every factor.
 
 #include <ceres/manifold.h>

@@ -1,9 +1,10 @@
 #pragma once
 /// @file
-/// @brief IMU preintegration between two frames (seed 000 section II, paper section IV-B):
-/// midpoint integration of alpha (position), beta (velocity) and gamma (rotation) in the frame of
-/// the first body pose b_i, their 15x15 Jacobian with respect to the error state at b_i and their
-/// 15x15 covariance, first-order bias correction and the 15-dimensional IMU residual (eq. 44).
+/// @brief IMU preintegration between two frames (Yibin Wu's derivation, section II; paper
+/// section IV-B): midpoint integration of alpha (position), beta (velocity) and gamma (rotation)
+/// in the frame of the first body pose b_i, their 15x15 Jacobian with respect to the error state
+/// at b_i and their 15x15 covariance, first-order bias correction and the 15-dimensional IMU
+/// residual (eq. 44).
 ///
 /// Error-state order (as VINS): [dalpha(0:3) dtheta(3:6) dbeta(6:9) dba(9:12) dbg(12:15)], with
 /// the rotation error on the right: gamma_true = gamma ⊗ Exp(dtheta).
@@ -47,8 +48,8 @@ struct PreintegratedDelta {
   Eigen::Vector3d beta = Eigen::Vector3d::Zero();   ///< velocity delta [m/s]
 };
 
-/// @brief One midpoint step (seed 000 eq. 7) from the samples (acc0, gyr0) at t and (acc1, gyr1)
-/// at t + dt, with the biases @p ba, @p bg held constant over the step:
+/// @brief One midpoint step (Yibin Wu's derivation, eq. 7) from the samples (acc0, gyr0) at t
+/// and (acc1, gyr1) at t + dt, with the biases @p ba, @p bg held constant over the step:
 ///   w = (gyr0 + gyr1)/2 - bg,  gamma' = gamma ⊗ Exp(w dt),
 ///   f = (R(gamma)(acc0 - ba) + R(gamma')(acc1 - ba))/2,
 ///   alpha' = alpha + beta dt + f dt^2/2,  beta' = beta + f dt.
@@ -78,13 +79,15 @@ void midpointStep(const PreintegratedDelta& in, double dt, const Eigen::Vector3d
                   Matrix15x18d* V = nullptr);
 
 /// @brief The 18x18 diagonal noise covariance Q of midpointStep's noise vector:
-/// diag(acc_n^2 I, gyr_n^2 I, acc_n^2 I, gyr_n^2 I, acc_w^2 I, gyr_w^2 I) (seed 002 eq. 18).
+/// diag(acc_n^2 I, gyr_n^2 I, acc_n^2 I, gyr_n^2 I, acc_w^2 I, gyr_w^2 I) (Cui Huakun's notes,
+/// eq. 18).
 Matrix18d noiseCovariance(const ImuNoise& noise);
 
 /// @brief Preintegrated IMU measurements between two frames, with their samples kept for
 /// re-propagation and merging.
 ///
-/// Covariance: P' = F P F^T + V Q V^T, P(0) = 0, Jacobian J' = F J, J(0) = I (seed 002 eqs 16-17).
+/// Covariance: P' = F P F^T + V Q V^T, P(0) = 0, Jacobian J' = F J, J(0) = I (Cui Huakun's
+/// notes, eqs 16-17).
 /// Discretization (as the original): the noise values are per-sample standard deviations, each
 /// step's two samples drawing independent noise and each step's bias increment being dt * n_b.
 /// Two consequences, measured by test_preintegration: (1) a real sample is shared by two
@@ -115,8 +118,8 @@ class Preintegration {
                           double ba_threshold = kRepropagateAccBiasThreshold,
                           double bg_threshold = kRepropagateGyrBiasThreshold) const;
 
-  /// @brief The deltas corrected to first order for the biases @p ba, @p bg (eq. 20 of seed 000):
-  /// alpha + J_ba dba + J_bg dbg, beta likewise, gamma ⊗ Exp(J^gamma_bg dbg).
+  /// @brief The deltas corrected to first order for the biases @p ba, @p bg (Yibin Wu's
+  /// derivation, eq. 20): alpha + J_ba dba + J_bg dbg, beta likewise, gamma ⊗ Exp(J^gamma_bg dbg).
   PreintegratedDelta corrected(const Eigen::Vector3d& ba, const Eigen::Vector3d& bg) const;
 
   /// @brief The IMU residual (eq. 44), unwhitened, for body states i and j:

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// @brief Visual factors of the sliding window: a feature l first seen in frame i (where its
-/// inverse depth lambda lives) and observed again in frame j (paper eq. 16-17, seed 000 eqs 50-60).
+/// inverse depth lambda lives) and observed again in frame j (paper eq. 16-17, Yibin Wu's
+/// derivation, eqs 50-60).
 ///
 /// Point chain (frames in the names; x_i is the ray of the first observation):
 ///
@@ -12,7 +13,7 @@
 ///     P_cj = R_b_c^T (P_bj - p_b_c)             in camera j            (eq. 50, second line)
 ///
 /// Residual models (both whitened by the scalar square-root information s, default 460 / 1.5: a
-/// 1.5 px standard deviation at the virtual focal length, seed 002 section 3 "协方差"):
+/// 1.5 px standard deviation at the virtual focal length, Cui Huakun's notes, section 3 "协方差"):
 ///
 ///  - unit sphere (the paper, primary): r = s B^T (P_cj / |P_cj| - u_j), u_j the unit measured ray
 ///    and B = [b1 b2] an orthonormal basis of the tangent plane at u_j. Works for any ray,
@@ -111,7 +112,7 @@ struct RollingShutter {
 };
 
 /// @brief Visual factor with the camera-IMU time offset td (and the rolling-shutter row time) as
-/// an extra parameter block (seed 002 section 3, ProjectionTdFactor).
+/// an extra parameter block (Cui Huakun's notes, section 3, ProjectionTdFactor).
 ///
 /// Timing model (IMU clock; td is the variable, "image stamp + td = IMU-clock time"). The
 /// observation of frame k in row v was taken at t_f = stamp_k + td + tr (v - rows/2) / rows, but

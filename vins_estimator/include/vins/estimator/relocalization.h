@@ -1,17 +1,17 @@
 #pragma once
 /// @file
-/// @brief Tightly coupled relocalization (seed 003 section VII-C; seed 002 section 8, "fast
-/// relocalization"): the features of a verified loop, seen again in an old keyframe, become
-/// visual terms of the sliding window.
+/// @brief Tightly coupled relocalization (the VINS-Mono T-RO paper, section VII-C; Cui Huakun's
+/// notes, section 8, "fast relocalization"): the features of a verified loop, seen again in an old
+/// keyframe, become visual terms of the sliding window.
 ///
-/// As the original's code (setReloFrame / optimization / double2vector) and seed 002 describe it:
-/// the old keyframe's pose enters the window solve as one extra pose block, started at the query
-/// frame's pose and left free, so that the window's many observations (not one PnP) determine
-/// where the old keyframe is seen from the query frame. The result is the loop's refined relative
-/// pose (relo_relative_pose, which replaces the loop edge's PnP value in the pose graph) and the
-/// 4-DOF drift between the VIO world and the pose graph's (the old pose as the pose graph knows it
-/// against the old pose as the window sees it). The paper's eq. 18 instead holds the old pose
-/// constant at the pose graph's value; with the window's prior not invariant to the 4-DOF move
+/// As the original's code (setReloFrame / optimization / double2vector) and Cui Huakun's notes
+/// describe it: the old keyframe's pose enters the window solve as one extra pose block, started at
+/// the query frame's pose and left free, so that the window's many observations (not one PnP)
+/// determine where the old keyframe is seen from the query frame. The result is the loop's refined
+/// relative pose (relo_relative_pose, which replaces the loop edge's PnP value in the pose graph)
+/// and the 4-DOF drift between the VIO world and the pose graph's (the old pose as the pose graph
+/// knows it against the old pose as the window sees it). The paper's eq. 18 instead holds the old
+/// pose constant at the pose graph's value; with the window's prior not invariant to the 4-DOF move
 /// that would force on it (no first-estimate Jacobians), the original's free block is kept.
 /// The terms are used in the one solve after the request and never marginalized.
 

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// @brief The sliding window's nonlinear least squares (seed 003 section VI, eq. 14) and the
-/// solver written for its shape.
+/// @brief The sliding window's nonlinear least squares (the VINS-Mono T-RO paper, section VI,
+/// eq. 14) and the solver written for its shape.
 ///
 /// The problem has two kinds of blocks. State blocks (poses, speed-biases, the extrinsic, the time
 /// offset: some 170 tangent columns) form a small dense system. Scalar blocks (the inverse depths,

@@ -1,5 +1,5 @@
 #pragma once
-/// @brief The offline runner's initialization.json (issue #6): every successful initialization
+/// @brief The offline runner's initialization.json: every successful initialization
 /// of a run (vins::estimator::InitializationReport), for scripts/vins_init_report.py.
 ///
 /// Layout: {"format": "vins-initialization-1", "initializations": [report, ...]}, a report

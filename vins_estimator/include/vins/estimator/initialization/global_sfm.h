@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// @brief Vision-only structure from motion over the sliding window (paper section V-A, seed 002
-/// section 5.2 "GlobalSFM.construct").
+/// @brief Vision-only structure from motion over the sliding window (paper section V-A; Cui
+/// Huakun's notes, section 5.2 "GlobalSFM.construct").
 ///
 /// Gauge: the reference frame l is the SfM frame (its camera pose is the identity) and the
 /// distance from l to the last frame of the window is 1 (it is the unit-norm t_l_last of the

@@ -1,9 +1,9 @@
 #pragma once
 /// @file
-/// @brief Visual-inertial alignment (paper section V-B, seed 000 eqs 28-33, seed 002 section 5.4):
-/// gyroscope bias from the SfM rotations, then velocities, gravity and metric scale by linear
-/// least squares, then gravity refinement on its 2-DOF tangent plane; and the rotation that takes
-/// the SfM frame c0 to the gravity-aligned world.
+/// @brief Visual-inertial alignment (paper section V-B; Yibin Wu's derivation, eqs 28-33; Cui
+/// Huakun's notes, section 5.4): gyroscope bias from the SfM rotations, then velocities, gravity
+/// and metric scale by linear least squares, then gravity refinement on its 2-DOF tangent plane;
+/// and the rotation that takes the SfM frame c0 to the gravity-aligned world.
 ///
 /// Frames and symbols. c0 is the SfM reference frame (any camera frame; VINS uses frame l). For
 /// window frame k: R_c0_b[k] = R_c0_c[k] R_b_c^T (body into c0, eq. 6), p_c0_c[k] the camera
@@ -12,8 +12,9 @@
 /// for k = 0. Body positions follow eq. 6: s pbar_c0_b[k] = s pbar_c0_c[k] - R_c0_b[k] p_b_c.
 ///
 /// Gravity sign: g_c0 here is the gravitational acceleration acting on bodies expressed in c0,
-/// the convention of preintegration.h (g_w = [0, 0, -g] in the world). The seeds' g^{c0} is the
-/// opposite vector (VINS' G, "up"); every equation below is the seeds' with g^{c0} = -g_c0.
+/// the convention of preintegration.h (g_w = [0, 0, -g] in the world). The derivations' g^{c0} is
+/// the opposite vector (VINS' G, "up"); every equation below is the derivations' with
+/// g^{c0} = -g_c0.
 ///
 /// Measurement model between frames k and k+1 (T = sumDt of frame k+1's imu_from_prev,
 /// R_k = R_c0_b[k], pbar_k = p_c0_c[k]):
@@ -60,9 +61,9 @@ struct AlignmentFrame {
 
 /// @brief How the unknown scale enters the linear system.
 enum class ScaleFormulation {
-  /// The original (seed 000 eqs 30-31): s multiplies the SfM displacements, which are then
-  /// regressors. Their noise biases the least-squares scale towards zero (regression dilution):
-  /// measured on generated windows of 1 s with 0.5 px pixel noise, -8 % to -60 %.
+  /// The original (Yibin Wu's derivation, eqs 30-31): s multiplies the SfM displacements, which are
+  /// then regressors. Their noise biases the least-squares scale towards zero (regression
+  /// dilution): measured on generated windows of 1 s with 0.5 px pixel noise, -8 % to -60 %.
   kScale,
   /// The same equations multiplied by lambda = 1/s, with v' = lambda v and g' = lambda g_c0 as
   /// unknowns: the SfM displacements become the observations (right-hand side) and the
@@ -96,10 +97,11 @@ struct AlignmentResult {
   std::vector<Eigen::Vector3d> v_b;  ///< velocity of body k in body frame k [m/s]
 };
 
-/// @brief Gyroscope bias from the rotations (seed 000 eq. 28-29, seed 002 eqs 31-33): for each
-/// consecutive pair, with gamma the preintegrated rotation and J = d theta / d bg of its Jacobian,
+/// @brief Gyroscope bias from the rotations (Yibin Wu's derivation, eqs 28-29; Cui Huakun's notes,
+/// eqs 31-33): for each consecutive pair, with gamma the preintegrated rotation and
+/// J = d theta / d bg of its Jacobian,
 ///   gamma ⊗ Exp(J (bg - bg_lin)) = R_c0_b[k]^T R_c0_b[k+1]
-/// linearized as J (bg - bg_lin) = Log(gamma^-1 ⊗ q_bk_bk+1) (the seeds write 2 vec(.), the
+/// linearized as J (bg - bg_lin) = Log(gamma^-1 ⊗ q_bk_bk+1) (the derivations write 2 vec(.), the
 /// same to first order), stacked over the window and solved by least squares (normal equations,
 /// LDLT, as the original).
 /// @param bg the ABSOLUTE bias estimate (each preintegration's own linearization point is taken
@@ -119,11 +121,12 @@ AlignmentResult linearAlignment(const std::vector<AlignmentFrame>& frames,
                                 const Eigen::Vector3d& p_b_c, double g_norm,
                                 ScaleFormulation formulation = ScaleFormulation::kScale);
 
-/// @brief Gravity refinement (seed 000 eq. 33, seed 002 eqs 37-39): g_c0 = g_norm ĝ + [b1 b2] w
-/// with b1, b2 an orthonormal basis of the tangent plane at ĝ; the linear system of
-/// linearAlignment is solved again with (w, v, s) as unknowns and ĝ <- normalize(g_norm ĝ +
-/// [b1 b2] w), kGravityRefinementIterations times (as the original). Velocities and scale are
-/// those of the last solve. @p g_c0 is the initial estimate in, the refined gravity out.
+/// @brief Gravity refinement (Yibin Wu's derivation, eq. 33; Cui Huakun's notes, eqs 37-39):
+/// g_c0 = g_norm ĝ + [b1 b2] w with b1, b2 an orthonormal basis of the tangent plane at ĝ; the
+/// linear system of linearAlignment is solved again with (w, v, s) as unknowns and
+/// ĝ <- normalize(g_norm ĝ + [b1 b2] w), kGravityRefinementIterations times (as the original).
+/// Velocities and scale are those of the last solve. @p g_c0 is the initial estimate in, the
+/// refined gravity out.
 AlignmentResult refineGravity(const std::vector<AlignmentFrame>& frames,
                               const Eigen::Vector3d& p_b_c, double g_norm, Eigen::Vector3d g_c0,
                               ScaleFormulation formulation = ScaleFormulation::kScale);
