@@ -15,7 +15,7 @@
 #     within both of a held one is not held) keeps on the ground truth sampled at 10 Hz;
 # a table, build/long_run/report.json, then scripts/fuzz.sh for FUZZ_SECONDS per target.
 #   scripts/long_run.sh
-# Environment: LONG_RUN_MINUTES (default 30; the generator renders 30 min in over an hour here),
+# Environment: LONG_RUN_MINUTES (default 30; rendering 30 min takes over an hour on two cores),
 # LONG_RUN_BUILD (the plain build holding vins_run and vins_sim_generate, default build/core),
 # LONG_RUN_OUT (default build/long_run), LONG_RUN_SEED (default 1), FUZZ_SECONDS (default 300;
 # 0 skips the fuzzing). The sequence is kept in <out>/seq and reused for the same minutes and seed.

@@ -57,7 +57,7 @@ max_solver_time: 0.04   # max solver time per window [s]
 max_num_iterations: 8   # max solver iterations per window
 keyframe_parallax: 10.0 # keyframe selection threshold [px at a focal length of 460]
 
-#imu parameters, in the original's discretization (README, "IMU noise values"): acc_n, gyr_n are
+#imu parameters, in the original's discretization (docs/imu_noise.md): acc_n, gyr_n are
 #the standard deviations of each sample's white noise, acc_w, gyr_w those of each sample's bias
 #increment divided by its dt (so a datasheet random walk sigma becomes sigma / sqrt(dt)).
 acc_n: 0.08             # accelerometer measurement noise [m/s^2/sqrt(Hz)] (the original's value)

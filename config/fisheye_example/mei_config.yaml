@@ -61,11 +61,11 @@ max_solver_time: 0.04   # max solver time per window [s]
 max_num_iterations: 8   # max solver iterations per window
 keyframe_parallax: 10.0 # keyframe selection threshold [px at a focal length of 460]
 
-#imu parameters, in the original's discretization (README, "IMU noise values")
+#imu parameters, in the original's discretization (docs/imu_noise.md)
 acc_n: 0.08             # accelerometer measurement noise [m/s^2/sqrt(Hz)]
 gyr_n: 0.004            # gyroscope measurement noise [rad/s/sqrt(Hz)]
 # The original's EuRoC bias walks. For your IMU use its datasheet random walks over sqrt(dt), dt
-# the IMU period (README, "IMU noise values"): these hold the biases far steadier than most MEMS
+# the IMU period (docs/imu_noise.md): these hold the biases far steadier than most MEMS
 # sensors do (1000x for the accelerometer of EuRoC's ADIS16448).
 acc_w: 0.00004          # accelerometer bias random walk [m/s^3/sqrt(Hz)]
 gyr_w: 2.0e-6           # gyroscope bias random walk [rad/s^2/sqrt(Hz)]

@@ -237,7 +237,7 @@ class FaultInjectionTest : public ::testing::Test {
     return vins_test::ateRmsePosYaw(e, g);
   }
 
-  /// One line for the README's table.
+  /// One line for the fault table (docs/faults.md).
   static void report(const std::string& fault, const std::string& what) {
     std::cout << "FAULT | " << fault << " | " << what << "\n";
   }
