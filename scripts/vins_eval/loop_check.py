@@ -8,9 +8,9 @@ relative pose at the same two stamps; one further off than max_m or max_deg is f
 """
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import EvalError
+from .quat import rotation_from_wxyz
 
 
 def read_loop_edges(path: str) -> dict:
@@ -48,8 +48,7 @@ def _nearest(gt, t_s: float, max_diff_s: float):
             best = k
     if best is None or abs(gt.t_s[best] - t_s) > max_diff_s:
         return None
-    w, x, y, z = gt.q_w_b_wxyz[best]
-    return Rotation.from_quat([x, y, z, w]), gt.p_w_b[best]
+    return rotation_from_wxyz(gt.q_w_b_wxyz[best]), gt.p_w_b[best]
 
 
 def check_loop_edges(gt, edges: dict, max_m: float = 0.3, max_deg: float = 5.0,
@@ -68,8 +67,7 @@ def check_loop_edges(gt, edges: dict, max_m: float = 0.3, max_deg: float = 5.0,
         (R_q, p_q), (R_o, p_o) = q, o
         R_true = R_o.inv() * R_q
         p_true = R_o.inv().apply(p_q - p_o)
-        w, x, y, z = edges["q_wxyz"][k]
-        R_est = Rotation.from_quat([x, y, z, w])
+        R_est = rotation_from_wxyz(edges["q_wxyz"][k])
         dm = float(np.linalg.norm(edges["p"][k] - p_true))
         ddeg = float(np.degrees((R_true.inv() * R_est).magnitude()))
         err_m.append(dm)

@@ -22,6 +22,7 @@ V1_01_TUM = os.path.join(SHARED_DATA, "euroc_gt", "V1_01_easy.txt")
 if SCRIPTS_DIR not in sys.path:
     sys.path.insert(0, SCRIPTS_DIR)
 
+from vins_eval.quat import rotation_from_wxyz, wxyz_from_rotation  # noqa: E402
 from vins_eval.readers import Trajectory, read_trajectory  # noqa: E402
 
 T0_NS = 1403715273000000000  # EuRoC-like epoch of the synthetic trajectories
@@ -58,9 +59,7 @@ def synthetic_gt(num_poses=3000, rate_hz=SYNTH_RATE_HZ) -> Trajectory:
     yaw = np.unwrap(np.arctan2(v[:, 1], v[:, 0]))
     roll = 0.1 * np.sin(0.7 * tau)
     pitch = 0.08 * np.cos(0.5 * tau)
-    q = Rotation.from_euler("ZYX", np.stack([yaw, pitch, roll], axis=1)).as_quat(
-        scalar_first=True
-    )
+    q = wxyz_from_rotation(Rotation.from_euler("ZYX", np.stack([yaw, pitch, roll], axis=1)))
     return make_traj(t_ns.astype(np.float64) * 1e-9, p, q, "synthetic")
 
 
@@ -85,7 +84,7 @@ def rotation(roll_deg=0.0, pitch_deg=0.0, yaw_deg=0.0) -> Rotation:
 def transformed(traj: Trajectory, rot: Rotation, t=(0.0, 0.0, 0.0), scale=1.0) -> Trajectory:
     """The whole trajectory moved by the world-frame similarity p -> scale * R p + t, q -> R q."""
     p = scale * rot.apply(traj.p_w_b) + np.asarray(t, dtype=float)
-    q = (rot * Rotation.from_quat(traj.q_w_b_wxyz, scalar_first=True)).as_quat(scalar_first=True)
+    q = wxyz_from_rotation(rot * rotation_from_wxyz(traj.q_w_b_wxyz))
     return make_traj(traj.t_s, p, q, "transformed")
 
 

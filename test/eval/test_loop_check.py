@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 import evaltest_util as U
 from vins_eval import EvalError
 from vins_eval.loop_check import check_loop_edges, read_loop_edges
+from vins_eval.quat import rotation_from_wxyz, wxyz_from_rotation
 
 SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts",
                       "vins_loop_check.py")
@@ -22,10 +23,10 @@ def true_edges(gt, pairs):
     """Edges T_old_query from the ground truth for index pairs (query, old)."""
     rows = []
     for qi, oi in pairs:
-        R = [Rotation.from_quat(np.roll(gt.q_w_b_wxyz[i], -1)) for i in (qi, oi)]
+        R = [rotation_from_wxyz(gt.q_w_b_wxyz[i]) for i in (qi, oi)]
         p = R[1].inv().apply(gt.p_w_b[qi] - gt.p_w_b[oi])
-        x, y, z, w = (R[1].inv() * R[0]).as_quat()
-        rows.append([int(round(gt.t_s[qi] * 1e9)), int(round(gt.t_s[oi] * 1e9)), *p, w, x, y, z])
+        q_wxyz = wxyz_from_rotation(R[1].inv() * R[0])
+        rows.append([int(round(gt.t_s[qi] * 1e9)), int(round(gt.t_s[oi] * 1e9)), *p, *q_wxyz])
     return rows
 
 
@@ -59,9 +60,8 @@ class LoopCheck(unittest.TestCase):
     def test_moved_edges_are_false(self):
         rows = [list(r) for r in self.rows]
         rows[1][2] += 0.5  # 0.5 m off
-        q = Rotation.from_quat([rows[3][6], rows[3][7], rows[3][8], rows[3][5]])
-        x, y, z, w = (q * Rotation.from_euler("z", 10, degrees=True)).as_quat()
-        rows[3][5:9] = [w, x, y, z]  # 10 deg off
+        turned = rotation_from_wxyz(rows[3][5:9]) * Rotation.from_euler("z", 10, degrees=True)
+        rows[3][5:9] = list(wxyz_from_rotation(turned))  # 10 deg off
         rows[0][3] += 0.1  # 0.1 m: within the bound
         r = self.check(rows)
         self.assertEqual(r["false"], 2)

@@ -12,17 +12,18 @@ from scipy.spatial.transform import Rotation
 from evaltest_util import SCRIPTS_DIR  # noqa: F401  (puts scripts/ on sys.path)
 
 import vins_nees  # noqa: E402
+from vins_eval.quat import wxyz_from_rotation  # noqa: E402
 
 NEES_PY = os.path.join(SCRIPTS_DIR, "vins_nees.py")
 T0 = 1_600_000_000_000_000_000
 
 
 def write_gt(path, t_ns, p, R):
-    q = Rotation.from_matrix(R).as_quat()  # x y z w
+    q = wxyz_from_rotation(Rotation.from_matrix(R))
     with open(path, "w") as f:
         f.write("#timestamp,p_x,p_y,p_z,q_w,q_x,q_y,q_z,v_x,v_y,v_z,bw_x,bw_y,bw_z,ba_x,ba_y,ba_z\n")
         for i, t in enumerate(t_ns):
-            row = [t, *p[i], q[i, 3], q[i, 0], q[i, 1], q[i, 2]] + [0.0] * 9
+            row = [t, *p[i], *q[i]] + [0.0] * 9
             f.write(",".join(str(v) for v in row) + "\n")
 
 
@@ -46,10 +47,10 @@ def make_case(rng, n, cov_scale_true, cov_scale_reported, yaw_offset=0.7, shift=
         e = L @ rng.normal(size=6)
         p_new_est = Rz @ p_gt[new] + shift + e[:3]
         R_new_est = Rotation.from_rotvec(e[3:]).as_matrix() @ Rz @ R_gt[new]
-        q_ref = Rotation.from_matrix(R_ref_est).as_quat()
-        q_new = Rotation.from_matrix(R_new_est).as_quat()
-        rows.append([t[new], t[ref], *p_ref_est, q_ref[3], *q_ref[:3], *p_new_est, q_new[3],
-                     *q_new[:3], *(cov_scale_reported * P).reshape(-1)])
+        q_ref = wxyz_from_rotation(Rotation.from_matrix(R_ref_est))
+        q_new = wxyz_from_rotation(Rotation.from_matrix(R_new_est))
+        rows.append([t[new], t[ref], *p_ref_est, *q_ref, *p_new_est, *q_new,
+                     *(cov_scale_reported * P).reshape(-1)])
     return t, p_gt, R_gt, np.array(rows)
 
 
