@@ -6,9 +6,10 @@
 #   libFuzzer and sanitizer runtimes for make fuzz / make long: CI needs neither)
 #
 # Idempotent: a package already installed is skipped, and apt is not touched at all when nothing
-# is missing. Works as root or through sudo. Python tools from PyPI (evo, used by the evaluation)
-# go into a virtual environment created from Debian's /usr/bin/python3 (default: build/venv),
-# never into the pyenv python that may come first on PATH (it has no catkin_pkg and breaks catkin).
+# is missing. Works as root or through sudo. Python tools from PyPI (evo, used by the evaluation,
+# with its own numpy and SciPy at pinned versions) go into a virtual environment created from
+# Debian's /usr/bin/python3 (default: build/venv), never into the pyenv python that may come first
+# on PATH (it has no catkin_pkg and breaks catkin).
 set -eo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -22,7 +23,7 @@ while [[ $# -gt 0 ]]; do
     --viewer) viewer=1 ;;
     --fuzz) fuzz=1 ;;
     --venv) venv_dir="$2"; shift ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     *) echo "install_deps.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
   shift
@@ -89,20 +90,64 @@ else
 fi
 
 # PyPI tools into the project's virtual environment (Debian's python, system site packages
-# visible so that numpy/yaml/rosbag from Debian are usable there too).
-py_tools=(evo==1.38.1)
+# visible so that Debian's rosbag, rospy and message modules are usable there too). evo and
+# everything it imports go into the venv itself (--ignore-installed), numpy and SciPy at pinned
+# versions: otherwise pip keeps whatever of them Debian has (with python3-scipy installed it kept
+# SciPy 1.10 and took numpy 1.26), and the evaluation would run on a different numeric stack on
+# every machine. The check after the install (and on every run) imports what the evaluation
+# imports and fails loudly when the venv is not the pinned one.
+py_pins=(evo==1.38.1 numpy==2.4.6 scipy==1.17.1)
+venv_check() {  # prints what is wrong with the venv; exit 0 when nothing is
+  "${venv_dir}/bin/python" - "${venv_dir}" "${py_pins[@]}" <<'PYEOF'
+import importlib
+import importlib.metadata as md
+import os
+import sys
+
+venv = os.path.realpath(sys.argv[1]) + os.sep
+problems = []
+for pin in sys.argv[2:]:
+    name, want = pin.split("==")
+    try:
+        have = md.version(name)
+    except md.PackageNotFoundError:
+        have = "missing"
+    if have != want:
+        problems.append(f"{name} {have} (pinned {want})")
+for module in ("numpy", "scipy", "evo"):
+    try:
+        where = os.path.realpath(importlib.import_module(module).__file__)
+    except Exception as e:  # noqa: BLE001  (any import failure means a broken venv)
+        problems.append(f"import {module}: {e}")
+        continue
+    if not where.startswith(venv):
+        problems.append(f"{module} comes from {where}, not from the venv")
+try:
+    import evo.core.metrics  # noqa: F401
+    import evo.core.trajectory  # noqa: F401
+    import matplotlib  # noqa: F401
+    import scipy.spatial.transform  # noqa: F401
+except Exception as e:  # noqa: BLE001
+    problems.append(f"evo does not import: {e}")
+print("; ".join(problems))
+sys.exit(1 if problems else 0)
+PYEOF
+}
 if [[ ! -x "${venv_dir}/bin/python" ]]; then
   /usr/bin/python3 -m venv --system-site-packages "${venv_dir}"
-fi
-need_py=()
-for t in "${py_tools[@]}"; do
-  name="${t%%==*}"
-  "${venv_dir}/bin/python" -m pip show -q "$name" >/dev/null 2>&1 || need_py+=("$t")
-done
-if [[ ${#need_py[@]} -gt 0 ]]; then
-  echo "install_deps.sh: installing into ${venv_dir}: ${need_py[*]}"
-  "${venv_dir}/bin/python" -m pip install -q --disable-pip-version-check "${need_py[@]}" || {
-    echo "install_deps.sh: pip could not install ${need_py[*]} (is PyPI reachable?)." >&2; exit 1; }
+  need_py=1 why="new venv"
+elif why=$(venv_check 2>&1); then
+  need_py=0
 else
+  need_py=1
+fi
+if [[ $need_py -eq 0 ]]; then
   echo "install_deps.sh: python tools present in ${venv_dir}."
+else
+  echo "install_deps.sh: installing into ${venv_dir}: ${py_pins[*]} (${why:-venv check failed})"
+  "${venv_dir}/bin/python" -m pip install -q --disable-pip-version-check --ignore-installed \
+    "${py_pins[@]}" || {
+    echo "install_deps.sh: pip could not install ${py_pins[*]} (is PyPI reachable?)." >&2; exit 1; }
+  why=$(venv_check 2>&1) || {
+    echo "install_deps.sh: the venv ${venv_dir} is not usable after the install: ${why}" >&2; exit 1; }
 fi
