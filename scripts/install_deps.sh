@@ -39,12 +39,17 @@ core_pkgs=(
   libgtest-dev libgmock-dev
   python3 python3-venv python3-numpy python3-yaml
 )
+# The python3-*-msgs / -srvs packages are the Python modules of every message and service type the
+# nodes use: without them `rostopic echo /vins_estimator/odometry` cannot load the message class
+# and `rosservice call /pose_graph/save_map` cannot load std_srvs/Empty (test/ros_tools checks it).
 ros_pkgs=(
   catkin ros-core-dev ros-cmake-modules
   libroscpp-dev librosbag-dev libtf2-ros-dev libcv-bridge-dev libimage-transport-dev
   libstd-msgs-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
   libvisualization-msgs-dev libstd-srvs-dev
-  rosbash python3-roslaunch python3-rosbag python3-rostopic python3-rosnode python3-sensor-msgs
+  rosbash python3-roslaunch python3-rosbag python3-rostopic python3-rosnode python3-rosservice
+  python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-nav-msgs
+  python3-visualization-msgs python3-tf2-msgs python3-std-srvs
   colcon python3-colcon-ros python3-colcon-cmake python3-colcon-bash
   python3-colcon-test-result python3-colcon-package-selection
 )
