@@ -4,6 +4,11 @@ add_executable(vins_config_check vins_config_check.cpp)
 target_link_libraries(vins_config_check PRIVATE
   vins_camera_models vins_feature_tracker vins_estimator vins_pose_graph)
 install(TARGETS vins_config_check RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
+# vins_config_from_kalibr --camchain CAMCHAIN_IMUCAM.yaml [--imu IMU.yaml] --out CONFIG.yaml: a
+# Kalibr calibration as a vins config (Python: Debian's python3-numpy and python3-yaml), installed
+# beside vins_run without its .py (`rosrun vins vins_config_from_kalibr`).
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/vins_config_from_kalibr.py
+        DESTINATION ${VINS_BIN_DESTINATION} RENAME vins_config_from_kalibr)
 
 # The offline runner: tracker -> estimator in one process.
 # libdeflate (Debian's libdeflate-dev) inflates the folder's PNG files (png_gray_reader.h).

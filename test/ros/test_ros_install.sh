@@ -31,6 +31,39 @@ out=$(rosrun vins vins_config_check --quiet "$share/config/euroc/euroc_config.ya
 grep -q "is a valid vins config" <<<"$out" || fail "unexpected output: $out"
 echo "rosrun: $out"
 
+# rosrun vins vins_config_from_kalibr (installed without its .py) makes a config the check takes.
+kalibr_dir=$(mktemp -d)
+cat >"$kalibr_dir/camchain-imucam.yaml" <<'EOF'
+cam0:
+  T_cam_imu:
+  - [0.0, -1.0, 0.0, 0.01]
+  - [0.0, 0.0, -1.0, 0.02]
+  - [1.0, 0.0, 0.0, -0.05]
+  - [0.0, 0.0, 0.0, 1.0]
+  camera_model: pinhole
+  distortion_coeffs: [-0.28, 0.07, 0.0002, 1.8e-05]
+  distortion_model: radtan
+  intrinsics: [458.6, 457.3, 367.2, 248.4]
+  resolution: [752, 480]
+  rostopic: /cam0/image_raw
+  timeshift_cam_imu: 0.004
+EOF
+cat >"$kalibr_dir/imu.yaml" <<'EOF'
+accelerometer_noise_density: 2.0e-3
+accelerometer_random_walk: 3.0e-3
+gyroscope_noise_density: 1.6968e-04
+gyroscope_random_walk: 1.9393e-05
+rostopic: /imu0
+update_rate: 200.0
+EOF
+out=$(rosrun vins vins_config_from_kalibr --camchain "$kalibr_dir/camchain-imucam.yaml" \
+  --imu "$kalibr_dir/imu.yaml" --out "$kalibr_dir/vins.yaml" 2>&1) \
+  || { rm -rf "$kalibr_dir"; fail "rosrun vins vins_config_from_kalibr failed: $out"; }
+out=$(rosrun vins vins_config_check --quiet "$kalibr_dir/vins.yaml" 2>&1) \
+  || { rm -rf "$kalibr_dir"; fail "the converted config does not pass vins_config_check: $out"; }
+rm -rf "$kalibr_dir"
+echo "rosrun vins vins_config_from_kalibr: converted config passes vins_config_check"
+
 # roslaunch starts a master of its own on the port we give; the node is required, so roslaunch
 # ends when it exits.
 port=$(/usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
