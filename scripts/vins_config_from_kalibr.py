@@ -36,9 +36,11 @@ NOISE_FACTOR_HELP = (
     "from a still sensor (Allan variance or datasheet); in motion the IMU also has errors the "
     "model has no term for (scale factor, axis misalignment, vibration, temperature drift, "
     "timestamp jitter), which the white noise and the bias walk have to absorb. 2 is what "
-    "VINS-Mono's own EuRoC config allows over its ADIS16448's datasheet accelerometer noise "
-    "(acc_n 0.08 against the consistent 0.04). Use 1 for a simulated sensor whose noise is "
-    "exactly the model's, 3-5 for a consumer-grade MEMS IMU whose Allan values are optimistic.")
+    "VINS-Mono's own EuRoC config allows over the accelerometer noise of EuRoC's sensor.yaml "
+    "for its ADIS16448 (acc_n 0.08 against the consistent 0.04); on generated sequences it leaves the covariance "
+    "cautious (NEES per degree of freedom 0.44; 0.94 with 1) at the same ATE "
+    "(docs/own_sensor.md). Use 1 for a simulated sensor whose noise is exactly the model's, 3-5 "
+    "for a consumer-grade MEMS IMU whose Allan values are optimistic.")
 
 #: Kalibr (camera_model, distortion_model) -> vins model_type.
 MODELS = {
