@@ -88,6 +88,7 @@ function(vins_add_gtest name)
                        DISCOVERY_TIMEOUT 60 ${properties})
 endfunction()
 
+add_subdirectory(common)
 add_subdirectory(camera_models)
 add_subdirectory(feature_tracker)
 add_subdirectory(vins_estimator)

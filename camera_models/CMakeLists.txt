@@ -1,6 +1,7 @@
 # vins_camera_models: camera models and the shared low-level headers (config reading).
 add_library(vins_camera_models
   src/config_reader.cpp
+  src/algorithm_choice.cpp
   src/camera_factory.cpp
   src/pinhole_camera.cpp
   src/kannala_brandt_camera.cpp

@@ -43,10 +43,12 @@ if(VINS_ROS_ENABLED)
   add_executable(pose_graph_node
     ros/pose_graph_node.cpp
     ros/conversions.cpp
+    ros/terminal_keys.cpp
   )
   set_target_properties(pose_graph_node PROPERTIES OUTPUT_NAME pose_graph)
   target_include_directories(pose_graph_node PRIVATE ${catkin_INCLUDE_DIRS})
-  target_link_libraries(pose_graph_node PRIVATE vins_pose_graph opencv_imgproc ${catkin_LIBRARIES})
+  target_link_libraries(pose_graph_node PRIVATE vins_pose_graph vins_ros_common opencv_imgproc
+                        ${catkin_LIBRARIES})
   target_compile_definitions(pose_graph_node PRIVATE
     VINS_INSTALLED_VOCABULARY="${CMAKE_INSTALL_PREFIX}/${VINS_SHARE_DESTINATION}/vocabulary/brief_k10L5.bin")
   install(TARGETS pose_graph_node RUNTIME DESTINATION ${VINS_BIN_DESTINATION})

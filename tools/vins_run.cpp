@@ -34,8 +34,8 @@ void usage(std::ostream& os) {
         "  replacing a map there (the node's ~save_map service); without it nothing is saved.\n"
         "  --opencv-threads N: OpenCV's worker threads during the run (default 1: one core, as\n"
         "  the per-module table reports; 0: OpenCV's default, which adds CPU time).\n"
-        "  --window-solver: the window's solver, ours (default) or Ceres' DENSE_SCHUR dogleg as\n"
-        "  the original (the same factors; for comparisons).\n";
+        "  --window-solver: the window's solver, ours or Ceres' DENSE_SCHUR dogleg as the\n"
+        "  original (the same factors); overrides the config's window_solver and algorithm.\n";
 }
 
 }  // namespace
@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
         std::cerr << "vins_run: --window-solver takes own or ceres, got '" << v << "'\n";
         return 2;
       }
-      options.ceres_window_solver = v == "ceres";
+      options.window_solver = v;
     } else if (a.find(":=") != std::string::npos) {
       continue;  // ROS remappings from rosrun/roslaunch
     } else {

@@ -1,6 +1,7 @@
 # vins_estimator: preintegration, factors, initialization, sliding window (ROS-free core).
 add_library(vins_estimator
   src/estimator_params.cpp
+  src/estimator_choices.cpp
   src/pose_manifold.cpp
   src/feature_manager.cpp
   src/measurement_sync.cpp
@@ -39,7 +40,8 @@ if(VINS_ROS_ENABLED)
   )
   set_target_properties(vins_estimator_node PROPERTIES OUTPUT_NAME vins_estimator)
   target_include_directories(vins_estimator_node PRIVATE ${catkin_INCLUDE_DIRS})
-  target_link_libraries(vins_estimator_node PRIVATE vins_estimator opencv_core ${catkin_LIBRARIES})
+  target_link_libraries(vins_estimator_node PRIVATE vins_estimator vins_ros_common opencv_core
+                        ${catkin_LIBRARIES})
   install(TARGETS vins_estimator_node RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
 endif()
 

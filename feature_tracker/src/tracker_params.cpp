@@ -4,6 +4,7 @@
 #include <fstream>
 #include <ostream>
 
+#include "vins/common/algorithm_choice.h"
 #include "vins/common/config_reader.h"
 #include "vins/common/param_checks.h"
 
@@ -45,7 +46,8 @@ TrackerParams TrackerParams::fromConfig(const ConfigReader& reader) {
   }
   if (reader.has("klt_window")) p.klt_window_px = reader.getInt("klt_window");
   if (reader.has("klt_pyramid_levels")) p.klt_pyramid_levels = reader.getInt("klt_pyramid_levels");
-  if (reader.has("track_refinement")) p.track_refinement = reader.getFlag("track_refinement");
+  p.track_refinement =
+      readFlagOr(reader, "track_refinement", readAlgorithm(reader) != Algorithm::kOriginal);
   validateFromFile(reader, [&] { p.validate(); });
   if (p.fisheye) {
     std::ifstream mask(p.fisheye_mask_path, std::ios::binary);

@@ -19,14 +19,6 @@ std::int64_t stampNs(const std_msgs::Header& header) {
          static_cast<std::int64_t>(header.stamp.nsec);
 }
 
-ros::Time toRosTime(std::int64_t t_ns) {
-  if (t_ns < 0) t_ns = 0;
-  ros::Time t;
-  t.sec = static_cast<uint32_t>(t_ns / 1'000'000'000LL);
-  t.nsec = static_cast<uint32_t>(t_ns % 1'000'000'000LL);
-  return t;
-}
-
 std::optional<Eigen::Isometry3d> fromOdometry(const nav_msgs::Odometry& msg) {
   const auto& p = msg.pose.pose.position;
   const auto& o = msg.pose.pose.orientation;
@@ -111,118 +103,30 @@ sensor_msgs::PointCloud toMatchPoints(const RelocalizationMatch& match) {
   sensor_msgs::PointCloud cloud;
   cloud.header.stamp = toRosTime(match.query_t_ns);
   cloud.header.frame_id = "world";
-  const char* names[9] = {"feature_id", "old_index", "old_px", "old_py", "old_pz",
-                          "old_qw",     "old_qx",    "old_qy", "old_qz"};
-  cloud.channels.resize(9);
-  for (int c = 0; c < 9; ++c) cloud.channels[c].name = names[c];
-  const Eigen::Vector3d p = match.T_w_b_old.translation();
-  const Eigen::Quaterniond q = Eigen::Quaterniond(match.T_w_b_old.linear()).normalized();
-  const float whole[8] = {static_cast<float>(match.match.old_index),
-                          static_cast<float>(p.x()),
-                          static_cast<float>(p.y()),
-                          static_cast<float>(p.z()),
-                          static_cast<float>(q.w()),
-                          static_cast<float>(q.x()),
-                          static_cast<float>(q.y()),
-                          static_cast<float>(q.z())};
+  // The original's estimator walks the points in increasing id order.
   const size_t n = std::min(match.feature_ids.size(), match.match.old_norm.size());
-  for (size_t i = 0; i < n; ++i) {
+  std::vector<size_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&match](size_t a, size_t b) {
+    return match.feature_ids[a] < match.feature_ids[b];
+  });
+  cloud.points.reserve(n);
+  for (const size_t i : order) {
     geometry_msgs::Point32 pt;
     pt.x = static_cast<float>(match.match.old_norm[i].x());
     pt.y = static_cast<float>(match.match.old_norm[i].y());
-    pt.z = 1.0f;
+    pt.z = static_cast<float>(match.feature_ids[i]);
     cloud.points.push_back(pt);
-    cloud.channels[0].values.push_back(static_cast<float>(match.feature_ids[i]));
-    for (int c = 0; c < 8; ++c) cloud.channels[c + 1].values.push_back(whole[c]);
   }
+  const Eigen::Vector3d p = match.T_w_b_old.translation();
+  const Eigen::Quaterniond q = Eigen::Quaterniond(match.T_w_b_old.linear()).normalized();
+  sensor_msgs::ChannelFloat32 pose_and_index;
+  pose_and_index.values = {static_cast<float>(p.x()),  static_cast<float>(p.y()),
+                           static_cast<float>(p.z()),  static_cast<float>(q.w()),
+                           static_cast<float>(q.x()),  static_cast<float>(q.y()),
+                           static_cast<float>(q.z()),  static_cast<float>(match.match.query_index)};
+  cloud.channels.push_back(std::move(pose_and_index));
   return cloud;
-}
-
-nav_msgs::Path toPath(const std::vector<CorrectedPose>& poses, double shift_x, double shift_y,
-                      const ros::Time& stamp) {
-  nav_msgs::Path path;
-  path.header.stamp = stamp;
-  path.header.frame_id = "world";
-  path.poses.reserve(poses.size());
-  for (const CorrectedPose& c : poses) {
-    geometry_msgs::PoseStamped ps;
-    ps.header.stamp = toRosTime(c.t_ns);
-    ps.header.frame_id = "world";
-    ps.pose = toPose(c.T_w_b);
-    ps.pose.position.x += shift_x;
-    ps.pose.position.y += shift_y;
-    path.poses.push_back(ps);
-  }
-  return path;
-}
-
-visualization_msgs::MarkerArray toCameraMarkers(const Eigen::Isometry3d& T_w_c, double size_m,
-                                                const ros::Time& stamp) {
-  visualization_msgs::Marker m;
-  m.header.stamp = stamp;
-  m.header.frame_id = "world";
-  m.ns = "camera_pose_visual";
-  m.id = 0;
-  m.type = visualization_msgs::Marker::LINE_LIST;
-  m.action = visualization_msgs::Marker::ADD;
-  m.pose.orientation.w = 1.0;
-  m.scale.x = 0.02 * size_m / 0.4;
-  m.color.r = 0.0f;
-  m.color.g = 1.0f;
-  m.color.b = 0.0f;
-  m.color.a = 1.0f;
-  // A pyramid: the optical centre and the four corners of an image plane at depth 0.6 size,
-  // aspect 4:3, in the camera frame (z forward, x right, y down).
-  const double d = 0.6 * size_m, hw = 0.5 * size_m, hh = 0.375 * size_m;
-  const Eigen::Vector3d c = T_w_c * Eigen::Vector3d::Zero();
-  const Eigen::Vector3d corners[4] = {
-      T_w_c * Eigen::Vector3d(-hw, -hh, d), T_w_c * Eigen::Vector3d(hw, -hh, d),
-      T_w_c * Eigen::Vector3d(hw, hh, d), T_w_c * Eigen::Vector3d(-hw, hh, d)};
-  auto add = [&m](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    geometry_msgs::Point pa, pb;
-    pa.x = a.x();
-    pa.y = a.y();
-    pa.z = a.z();
-    pb.x = b.x();
-    pb.y = b.y();
-    pb.z = b.z();
-    m.points.push_back(pa);
-    m.points.push_back(pb);
-  };
-  for (int i = 0; i < 4; ++i) {
-    add(c, corners[i]);
-    add(corners[i], corners[(i + 1) % 4]);
-  }
-  // The "up" side of the image (y negative) marked by a small triangle.
-  const Eigen::Vector3d top = T_w_c * Eigen::Vector3d(0.0, -1.6 * hh, d);
-  add(corners[0], top);
-  add(top, corners[1]);
-  visualization_msgs::MarkerArray arr;
-  arr.markers.push_back(m);
-  return arr;
-}
-
-visualization_msgs::Marker toPositionsMarker(const std::vector<Eigen::Vector3d>& positions,
-                                             const ros::Time& stamp) {
-  visualization_msgs::Marker m;
-  m.header.stamp = stamp;
-  m.header.frame_id = "world";
-  m.ns = "key_odometrys";
-  m.id = 0;
-  m.type = visualization_msgs::Marker::SPHERE_LIST;
-  m.action = visualization_msgs::Marker::ADD;
-  m.pose.orientation.w = 1.0;
-  m.scale.x = m.scale.y = m.scale.z = 0.1;
-  m.color.r = 1.0f;
-  m.color.a = 1.0f;
-  for (const Eigen::Vector3d& p : positions) {
-    geometry_msgs::Point q;
-    q.x = p.x();
-    q.y = p.y();
-    q.z = p.z();
-    m.points.push_back(q);
-  }
-  return m;
 }
 
 }  // namespace vins::pose_graph::ros_conversions

@@ -1,36 +1,43 @@
 // rosrun vins pose_graph _config_file:=<vins config> [_vins_folder:=<share/vins/>]
 //     [_vocabulary_file:=FILE] [_visualization_shift_x:=0] [_visualization_shift_y:=0]
-//     [_skip_cnt:=N] [_skip_dis:=M] [_save_on_shutdown:=false]
+//     [_skip_cnt:=N] [_skip_dis:=M] [_save_on_shutdown:=false] [_optimization_period:=2]
 //
 // Thin ROS node around vins::pose_graph::LoopClosure (loop detection, 4-DOF pose graph, map I/O).
+// Topics and layouts are the original's (docs/topics.md lists them).
 //
 // In: `image_topic` (sensor_msgs/Image), /vins_estimator/keyframe_pose (nav_msgs/Odometry),
 // /vins_estimator/keyframe_point (sensor_msgs/PointCloud, layout in conversions.h),
-// /vins_estimator/odometry (nav_msgs/Odometry, corrected live for the visualization) and
-// /vins_estimator/extrinsic (nav_msgs/Odometry: p_b_c, q_b_c) and /vins_estimator/relo_relative_pose
-// (nav_msgs/Odometry: the estimator's refinement of a loop sent on match_points, which replaces
-// the loop edge's PnP value; LoopClosure::refineLoop). A keyframe is the keyframe pose,
-// the keyframe points and the image with the same stamp.
+// /vins_estimator/odometry and /vins_estimator/imu_propagate (nav_msgs/Odometry, corrected live
+// for the visualization), /vins_estimator/extrinsic (nav_msgs/Odometry: p_b_c, q_b_c) and
+// /vins_estimator/relo_relative_pose (nav_msgs/Odometry: the estimator's refinement of a loop sent
+// on match_points, which replaces the loop edge's PnP value; LoopClosure::refineLoop). A keyframe
+// is the keyframe pose, the keyframe points and the image with the same stamp.
 // Out (under ~): pose_graph_path (nav_msgs/Path, every keyframe's corrected pose, shifted by
-// visualization_shift_x/y), camera_pose_visual (MarkerArray: the corrected current camera),
-// key_odometrys (Marker: the last 10 corrected odometry positions), match_image (sensor_msgs/Image,
-// when a loop is found and someone listens), match_points (sensor_msgs/PointCloud, when a loop is
+// visualization_shift_x/y; latched); for subscribers only: base_path (the loaded map), path_0 ..
+// path_9 (one sequence each), no_loop_path (the keyframes' VIO poses), pose_graph (MarkerArray:
+// sequential and loop edges), camera_pose_visual (MarkerArray: the corrected current camera, at
+// the IMU rate), key_odometrys (Marker: the last 10 corrected odometry positions), match_image
+// (sensor_msgs/Image, when a loop is found); match_points (sensor_msgs/PointCloud, when a loop is
 // found and `fast_relocalization` is 1; layout in conversions.h).
 // Files: <output_path>/vins_result_loop.csv (t_ns,p,q per keyframe, rewritten after every keyframe
 // and every optimization); the map in `pose_graph_save_path`, written by the ~save_map service
-// (std_srvs/Empty), and on shutdown only when ~save_on_shutdown is true (default false: a run does
-// not silently replace a saved map). `load_previous_pose_graph: 1` loads that map at start.
-// Service ~new_sequence (std_srvs/Empty): later keyframes start a new sequence (the original's
-// 'n' key); an image stamp going backwards or jumping over 1 s does the same.
+// (std_srvs/Empty), by the key s (+ Enter) when standard input is a terminal, and on shutdown only
+// when ~save_on_shutdown is true (default false: a run does not silently replace a saved map).
+// `load_previous_pose_graph: 1` loads that map at start. Service ~new_sequence (std_srvs/Empty)
+// and the key n: later keyframes start a new sequence; an image stamp going backwards or jumping
+// over 1 s does the same.
 //
-// Parameters: skip_cnt / skip_dis as private parameters override the config's; the vocabulary is
-// ~vocabulary_file, else <~vins_folder>/vocabulary/brief_k10L5.bin, else the installed one.
+// Parameters: skip_cnt / skip_dis as private parameters (the original's launch file sets them)
+// apply where the config has no such key; a value that contradicts the config's is an error, as
+// is an optimization_period that is negative or not finite. The vocabulary is ~vocabulary_file,
+// else <~vins_folder>/vocabulary/brief_k10L5.bin, else the installed one.
 //
 // Threads: ROS callbacks only convert and queue (or correct a pose under the graph lock); a
 // process thread pairs and adds keyframes (detection included); an optimization thread runs the
 // 4-DOF solve outside the graph lock (snapshot / solve / apply), at most every
-// ~optimization_period (2 s, as the original) while loops are pending. Ctrl-C: spin returns, both
-// threads are stopped and joined, the result file is written, exit 0.
+// ~optimization_period (2 s, as the original) while loops are pending; the terminal's key reader
+// (TerminalKeys). Ctrl-C: spin returns, the threads are stopped and joined, the result file is
+// written, exit 0.
 #include <cv_bridge/cv_bridge.h>
 #include <nav_msgs/Odometry.h>
 #include <nav_msgs/Path.h>
@@ -61,6 +68,7 @@
 #include <vector>
 
 #include "conversions.h"
+#include "terminal_keys.h"
 #include "vins/camera_models/camera.h"
 #include "vins/common/config_reader.h"
 #include "vins/pose_graph/loop_closure.h"
@@ -75,11 +83,14 @@ namespace {
 
 namespace conv = vins::pose_graph::ros_conversions;
 namespace pg = vins::pose_graph;
+namespace viz = vins::ros_common;
 
 constexpr size_t kMaxImages = 200;     // about 10 s at 20 Hz
 constexpr size_t kMaxKeyframes = 100;  // poses or point clouds waiting for their partners
 constexpr int64_t kSequenceGapNs = 1'000'000'000LL;
 constexpr size_t kRecentOdometry = 10;
+/// The original's per-sequence paths: path_0 (the loaded map) .. path_9.
+constexpr int kSequencePaths = 10;
 
 struct NodeOptions {
   double shift_x = 0.0, shift_y = 0.0;
@@ -106,6 +117,12 @@ class PoseGraphNode {
     key_odom_pub_ = pnh.advertise<visualization_msgs::Marker>("key_odometrys", 100);
     match_image_pub_ = pnh.advertise<sensor_msgs::Image>("match_image", 10);
     match_points_pub_ = pnh.advertise<sensor_msgs::PointCloud>("match_points", 100);
+    base_path_pub_ = pnh.advertise<nav_msgs::Path>("base_path", 10);
+    no_loop_path_pub_ = pnh.advertise<nav_msgs::Path>("no_loop_path", 10);
+    for (int s = 0; s < kSequencePaths; ++s) {
+      sequence_path_pubs_.push_back(pnh.advertise<nav_msgs::Path>("path_" + std::to_string(s), 10));
+    }
+    graph_markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("pose_graph", 10);
     save_srv_ = pnh.advertiseService("save_map", &PoseGraphNode::onSave, this);
     new_seq_srv_ = pnh.advertiseService("new_sequence", &PoseGraphNode::onNewSequence, this);
     image_sub_ = nh.subscribe(params_.image_topic, 200, &PoseGraphNode::onImage, this);
@@ -113,18 +130,24 @@ class PoseGraphNode {
     point_sub_ =
         nh.subscribe("/vins_estimator/keyframe_point", 1000, &PoseGraphNode::onPoints, this);
     odom_sub_ = nh.subscribe("/vins_estimator/odometry", 1000, &PoseGraphNode::onOdometry, this);
+    imu_propagate_sub_ = nh.subscribe("/vins_estimator/imu_propagate", 1000,
+                                      &PoseGraphNode::onImuPropagate, this,
+                                      ros::TransportHints().tcpNoDelay());
     extrinsic_sub_ =
         nh.subscribe("/vins_estimator/extrinsic", 100, &PoseGraphNode::onExtrinsic, this);
     relo_sub_ = nh.subscribe("/vins_estimator/relo_relative_pose", 100,
                              &PoseGraphNode::onReloRelativePose, this);
-    {
-      std::lock_guard<std::mutex> lock(graph_mutex_);
-      const std::vector<pg::CorrectedPose> poses = lc_->correctedPoses();
-      path_pub_.publish(conv::toPath(poses, options_.shift_x, options_.shift_y, ros::Time::now()));
-    }
+    publishGraph(ros::Time::now());
     // Last: nothing after them may throw, or a joinable thread would terminate the process.
+    keys_ = std::make_unique<pg::ros_node::TerminalKeys>([this](char key) { onKey(key); });
     process_thread_ = std::thread([this] { processLoop(); });
     optimize_thread_ = std::thread([this] { optimizeLoop(); });
+    if (keys_->active()) {
+      std::printf("pose_graph: type s + Enter to save the map to %s, n + Enter to start a new "
+                  "sequence\n",
+                  params_.pose_graph_save_path.c_str());
+      std::fflush(stdout);
+    }
     ROS_INFO("pose_graph: images on %s, keyframes from /vins_estimator, writing %s",
              params_.image_topic.c_str(), params_.resultLoopPath().c_str());
   }
@@ -138,10 +161,12 @@ class PoseGraphNode {
   void shutdown() {
     if (stopped_) return;
     stopped_ = true;
+    if (keys_) keys_->stop();
     image_sub_.shutdown();
     pose_sub_.shutdown();
     point_sub_.shutdown();
     odom_sub_.shutdown();
+    imu_propagate_sub_.shutdown();
     extrinsic_sub_.shutdown();
     relo_sub_.shutdown();
     {
@@ -212,22 +237,52 @@ class PoseGraphNode {
     inbox_cv_.notify_one();
   }
 
+  /// The estimator's odometry, corrected: the camera (camera_pose_visual) and the last positions
+  /// (key_odometrys).
   void onOdometry(const nav_msgs::OdometryConstPtr& msg) {
-    const std::optional<Eigen::Isometry3d> T = conv::fromOdometry(*msg);
-    if (!T) return;
-    Eigen::Isometry3d T_w_b, T_b_c;
+    const std::optional<Eigen::Isometry3d> T_w_b = correctedLive(*msg);
+    if (!T_w_b) return;
+    recent_odometry_.push_back(T_w_b->translation());
+    if (recent_odometry_.size() > kRecentOdometry) recent_odometry_.pop_front();
+    publishCamera(*T_w_b, msg->header.stamp);
+    if (key_odom_pub_.getNumSubscribers() > 0) {
+      key_odom_pub_.publish(viz::toPositionsMarker(
+          std::vector<Eigen::Vector3d>(recent_odometry_.begin(), recent_odometry_.end()),
+          msg->header.stamp, "key_odometrys", 0.1, viz::Rgba{1.0f, 0.0f, 0.0f, 1.0f}));
+    }
+  }
+
+  /// The estimator's IMU-rate state, corrected: the camera at the IMU rate, as the original.
+  void onImuPropagate(const nav_msgs::OdometryConstPtr& msg) {
+    if (camera_pub_.getNumSubscribers() == 0) return;
+    if (const std::optional<Eigen::Isometry3d> T_w_b = correctedLive(*msg)) {
+      publishCamera(*T_w_b, msg->header.stamp);
+    }
+  }
+
+  /// A live VIO pose of the current sequence, loop-corrected and shifted for display.
+  std::optional<Eigen::Isometry3d> correctedLive(const nav_msgs::Odometry& msg) {
+    const std::optional<Eigen::Isometry3d> T = conv::fromOdometry(msg);
+    if (!T) return std::nullopt;
+    Eigen::Isometry3d T_w_b;
     {
       std::lock_guard<std::mutex> lock(graph_mutex_);
       T_w_b = lc_->correct(*T);
-      T_b_c = T_b_c_;
     }
     T_w_b.translation() += Eigen::Vector3d(options_.shift_x, options_.shift_y, 0.0);
-    recent_odometry_.push_back(T_w_b.translation());
-    if (recent_odometry_.size() > kRecentOdometry) recent_odometry_.pop_front();
-    const ros::Time stamp = msg->header.stamp;
-    camera_pub_.publish(conv::toCameraMarkers(T_w_b * T_b_c, params_.visualize_camera_size, stamp));
-    key_odom_pub_.publish(conv::toPositionsMarker(
-        std::vector<Eigen::Vector3d>(recent_odometry_.begin(), recent_odometry_.end()), stamp));
+    return T_w_b;
+  }
+
+  void publishCamera(const Eigen::Isometry3d& T_w_b, const ros::Time& stamp) {
+    if (camera_pub_.getNumSubscribers() == 0) return;
+    Eigen::Isometry3d T_b_c;
+    {
+      std::lock_guard<std::mutex> lock(graph_mutex_);
+      T_b_c = T_b_c_;
+    }
+    camera_pub_.publish(viz::toCameraMarkers(T_w_b * T_b_c, params_.visualize_camera_size, stamp,
+                                             "camera_pose_visual",
+                                             viz::Rgba{0.0f, 1.0f, 0.0f, 1.0f}));
   }
 
   void onExtrinsic(const nav_msgs::OdometryConstPtr& msg) {
@@ -239,24 +294,38 @@ class PoseGraphNode {
   }
 
   /// The estimator's relocalization of a loop sent on match_points: pose = the query body in the
-  /// old body frame, twist.linear.x = relative yaw [deg], twist.linear.y = the old index. It
-  /// replaces the loop edge's PnP value (used from the next optimization on).
+  /// old body frame, twist.linear.x = relative yaw [deg], twist.linear.y = the query keyframe's
+  /// index (as match_points sent it). It replaces the loop edge's PnP value (used from the next
+  /// optimization on).
   void onReloRelativePose(const nav_msgs::OdometryConstPtr& msg) {
     const std::optional<Eigen::Isometry3d> T = conv::fromOdometry(*msg);
-    const double yaw_deg = msg->twist.twist.linear.x, old_index = msg->twist.twist.linear.y;
-    if (!T || !std::isfinite(yaw_deg) || !std::isfinite(old_index)) return;
+    const double yaw_deg = msg->twist.twist.linear.x, query_index = msg->twist.twist.linear.y;
+    if (!T || !std::isfinite(yaw_deg) || !std::isfinite(query_index)) return;
     std::lock_guard<std::mutex> lock(graph_mutex_);
-    lc_->refineLoop(conv::stampNs(msg->header), static_cast<int>(std::lround(old_index)), *T,
+    lc_->refineLoop(conv::stampNs(msg->header), static_cast<int>(std::lround(query_index)), *T,
                     yaw_deg);
   }
 
   bool onSave(std_srvs::Empty::Request&, std_srvs::Empty::Response&) { return saveMap(); }
 
   bool onNewSequence(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    startNewSequence("service");
+    return true;
+  }
+
+  void startNewSequence(const char* by) {
     std::lock_guard<std::mutex> lock(inbox_mutex_);
     ++image_epoch_;
-    ROS_INFO("pose_graph: a new sequence starts (service)");
-    return true;
+    ROS_INFO("pose_graph: a new sequence starts (%s)", by);
+  }
+
+  /// The original's keys in the node's terminal: s saves the map, n starts a new sequence.
+  void onKey(char key) {
+    if (key == 's') {
+      saveMap();
+    } else if (key == 'n') {
+      startNewSequence("key n");
+    }
   }
 
   // ---- process thread ----
@@ -338,7 +407,6 @@ class PoseGraphNode {
     in.points = *points;
 
     pg::LoopClosure::AddResult r;
-    std::vector<pg::CorrectedPose> poses;
     bool held = false;  // in the loop-detection database: it may be a later loop's old keyframe
     {
       std::lock_guard<std::mutex> lock(graph_mutex_);
@@ -350,7 +418,6 @@ class PoseGraphNode {
       if (r.status == pg::LoopClosure::Status::kAdded) {
         held = lc_->isHeld(r.index);
         writeResultLocked();
-        poses = lc_->correctedPoses();
       }
     }
     if (r.status == pg::LoopClosure::Status::kRejected) {
@@ -370,8 +437,71 @@ class PoseGraphNode {
       if (match_image_pub_.getNumSubscribers() > 0) publishMatchImage(*r.loop, mono, tr.image.msg);
       graph_cv_.notify_all();
     }
-    path_pub_.publish(
-        conv::toPath(poses, options_.shift_x, options_.shift_y, conv::toRosTime(in.t_ns)));
+    publishGraph(conv::toRosTime(in.t_ns));
+  }
+
+  /// pose_graph_path (every keyframe's corrected pose; latched) and, for those who listen,
+  /// base_path (the loaded map), path_0 .. path_9 (one sequence each), no_loop_path (the VIO
+  /// poses) and pose_graph (sequential and loop edges as line lists), all shifted by
+  /// visualization_shift_x/y.
+  void publishGraph(const ros::Time& stamp) {
+    bool extras = base_path_pub_.getNumSubscribers() > 0 ||
+                  no_loop_path_pub_.getNumSubscribers() > 0 ||
+                  graph_markers_pub_.getNumSubscribers() > 0;
+    for (const ros::Publisher& pub : sequence_path_pubs_) extras |= pub.getNumSubscribers() > 0;
+    std::vector<viz::PathPose> corrected, vio;
+    std::vector<int> sequence;
+    std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> sequential_edges, loop_edges;
+    const Eigen::Vector3d shift(options_.shift_x, options_.shift_y, 0.0);
+    {
+      std::lock_guard<std::mutex> lock(graph_mutex_);
+      const std::map<int, pg::PoseGraphKeyframe>& keyframes = lc_->graph().keyframes();
+      corrected.reserve(keyframes.size());
+      const pg::PoseGraphKeyframe* previous = nullptr;
+      for (const auto& [index, kf] : keyframes) {
+        corrected.push_back({kf.t_ns, kf.T_w_b});
+        if (!extras) continue;
+        vio.push_back({kf.t_ns, kf.T_w_b_vio});
+        sequence.push_back(kf.sequence);
+        const Eigen::Vector3d p = kf.T_w_b.translation() + shift;
+        if (previous != nullptr && previous->sequence == kf.sequence) {
+          sequential_edges.emplace_back(previous->T_w_b.translation() + shift, p);
+        }
+        if (kf.loop) {
+          const auto old = keyframes.find(kf.loop->old_index);
+          if (old != keyframes.end()) {
+            loop_edges.emplace_back(p, old->second.T_w_b.translation() + shift);
+          }
+        }
+        previous = &kf;
+      }
+    }
+    path_pub_.publish(viz::toPath(corrected, stamp, shift));
+    if (!extras) return;
+    const auto ofSequence = [&](int s) {
+      std::vector<viz::PathPose> poses;
+      for (size_t i = 0; i < corrected.size(); ++i) {
+        if (sequence[i] == s) poses.push_back(corrected[i]);
+      }
+      return viz::toPath(poses, stamp, shift);
+    };
+    if (base_path_pub_.getNumSubscribers() > 0) base_path_pub_.publish(ofSequence(0));
+    for (int s = 0; s < kSequencePaths; ++s) {
+      if (sequence_path_pubs_[s].getNumSubscribers() > 0) {
+        sequence_path_pubs_[s].publish(ofSequence(s));
+      }
+    }
+    if (no_loop_path_pub_.getNumSubscribers() > 0) {
+      no_loop_path_pub_.publish(viz::toPath(vio, stamp, shift));
+    }
+    if (graph_markers_pub_.getNumSubscribers() > 0) {
+      visualization_msgs::MarkerArray markers;
+      markers.markers.push_back(viz::toSegmentsMarker(sequential_edges, stamp, "sequential_edges",
+                                                      0.02, viz::Rgba{0.0f, 0.6f, 1.0f, 1.0f}));
+      markers.markers.push_back(viz::toSegmentsMarker(loop_edges, stamp, "loop_edges", 0.03,
+                                                      viz::Rgba{1.0f, 0.0f, 1.0f, 1.0f}));
+      graph_markers_pub_.publish(markers);
+    }
   }
 
   /// Query and old image side by side (half size), matched points joined by lines.
@@ -420,21 +550,19 @@ class PoseGraphNode {
       }
       last = Clock::now();
       const pg::PoseGraphSolution solution = pg::PoseGraph::solve(problem);
-      std::vector<pg::CorrectedPose> poses;
+      int64_t newest_ns = 0;
       {
         std::lock_guard<std::mutex> lock(graph_mutex_);
         lc_->apply(solution);
         ++optimizations_;
         writeResultLocked();
-        poses = lc_->correctedPoses();
+        const auto& keyframes = lc_->graph().keyframes();
+        if (!keyframes.empty()) newest_ns = keyframes.rbegin()->second.t_ns;
       }
       std::ostringstream os;
       solution.print(os);
       ROS_INFO("%s", os.str().c_str());
-      if (!poses.empty()) {
-        path_pub_.publish(conv::toPath(poses, options_.shift_x, options_.shift_y,
-                                       conv::toRosTime(poses.back().t_ns)));
-      }
+      if (newest_ns > 0) publishGraph(conv::toRosTime(newest_ns));
     }
   }
 
@@ -524,12 +652,32 @@ class PoseGraphNode {
 
   std::atomic<int64_t> unpaired_{0}, optimizations_{0};
   std::thread process_thread_, optimize_thread_;
+  std::unique_ptr<pg::ros_node::TerminalKeys> keys_;
   bool stopped_ = false;
 
-  ros::Publisher path_pub_, camera_pub_, key_odom_pub_, match_image_pub_, match_points_pub_;
-  ros::Subscriber image_sub_, pose_sub_, point_sub_, odom_sub_, extrinsic_sub_, relo_sub_;
+  ros::Publisher path_pub_, camera_pub_, key_odom_pub_, match_image_pub_, match_points_pub_,
+      base_path_pub_, no_loop_path_pub_, graph_markers_pub_;
+  std::vector<ros::Publisher> sequence_path_pubs_;  ///< path_0 .. path_9
+  ros::Subscriber image_sub_, pose_sub_, point_sub_, odom_sub_, imu_propagate_sub_,
+      extrinsic_sub_, relo_sub_;
   ros::ServiceServer save_srv_, new_seq_srv_;
 };
+
+/// A private parameter that is also a config key: it applies where the config has no such key,
+/// and must agree with the config where it has (a silent override would break the strict config).
+template <typename T>
+void applyLaunchParameter(ros::NodeHandle& pnh, const vins::ConfigReader& reader,
+                          const std::string& key, T* value) {
+  T from_launch{};
+  if (!pnh.getParam(key, from_launch)) return;
+  if (reader.has(key) && from_launch != *value) {
+    std::ostringstream os;
+    os << "~" << key << " (" << from_launch << ") contradicts key '" << key << "' (" << *value
+       << ") of " << reader.path() << ": set one of them";
+    throw std::runtime_error(os.str());
+  }
+  *value = from_launch;
+}
 
 std::string vocabularyPath(ros::NodeHandle& pnh) {
   std::string path;
@@ -560,10 +708,9 @@ int main(int argc, char** argv) {
   try {
     const vins::ConfigReader reader(config_file);
     pg::PoseGraphParams params = pg::PoseGraphParams::fromConfig(reader);
-    int skip_cnt = 0;
-    double skip_dis = 0.0;
-    if (pnh.getParam("skip_cnt", skip_cnt)) params.skip_cnt = skip_cnt;
-    if (pnh.getParam("skip_dis", skip_dis)) params.skip_dis_m = skip_dis;
+    // The original's launch file sets skip_cnt and skip_dis as private parameters.
+    applyLaunchParameter(pnh, reader, "skip_cnt", &params.skip_cnt);
+    applyLaunchParameter(pnh, reader, "skip_dis", &params.skip_dis_m);
     params.validate();
     std::ostringstream os;
     params.print(os);
@@ -574,7 +721,10 @@ int main(int argc, char** argv) {
     pnh.param("visualization_shift_y", options.shift_y, 0.0);
     pnh.param("save_on_shutdown", options.save_on_shutdown, false);
     pnh.param("optimization_period", options.optimization_period_s, 2.0);
-    if (!(options.optimization_period_s >= 0.0)) options.optimization_period_s = 2.0;
+    if (!(options.optimization_period_s >= 0.0 && std::isfinite(options.optimization_period_s))) {
+      throw std::runtime_error("~optimization_period must be a finite number of seconds >= 0, not " +
+                               std::to_string(options.optimization_period_s));
+    }
 
     Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();
     if (reader.has("extrinsicRotation") && reader.has("extrinsicTranslation")) {

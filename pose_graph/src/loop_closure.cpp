@@ -27,6 +27,8 @@ LoopClosureParams LoopClosureParams::fromPoseGraphParams(const PoseGraphParams& 
   out.database_min_dis_m = p.database_min_dis_m;
   out.database_min_angle_deg = p.database_min_angle_deg;
   out.optimizer.optimization_window = p.pose_graph_window;
+  out.detector.verification.use_fundamental_check = p.loop_fundamental_check;
+  out.detector.features.fast.max_corners = p.brief_max_corners;
   return out;
 }
 
@@ -169,20 +171,16 @@ bool LoopClosure::nearHeldKeyframe(int index, const std::optional<LoopMatch>& lo
   return false;
 }
 
-bool LoopClosure::refineLoop(int64_t query_t_ns, int old_index,
+bool LoopClosure::refineLoop(int64_t query_t_ns, int query_index,
                              const Eigen::Isometry3d& T_old_query, double relative_yaw_deg) {
   constexpr double kMaxYawDeg = 30.0, kMaxTranslationM = 20.0;
   bool ok = std::abs(relative_yaw_deg) < kMaxYawDeg &&
             T_old_query.translation().norm() < kMaxTranslationM;
   if (ok) {
-    ok = false;
-    // Newest first: the query is one of the last keyframes.
     const auto& keyframes = graph_.keyframes();
-    for (auto it = keyframes.rbegin(); it != keyframes.rend(); ++it) {
-      if (it->second.t_ns != query_t_ns) continue;
-      ok = graph_.refineLoop(it->first, old_index, T_old_query);
-      break;
-    }
+    const auto it = keyframes.find(query_index);
+    ok = it != keyframes.end() && it->second.t_ns == query_t_ns && it->second.loop &&
+         graph_.refineLoop(query_index, it->second.loop->old_index, T_old_query);
   }
   ++(ok ? stats_.refinements : stats_.refinements_rejected);
   return ok;

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <ostream>
 
+#include "vins/common/algorithm_choice.h"
 #include "vins/common/config_reader.h"
 #include "vins/common/param_checks.h"
 
@@ -21,6 +22,15 @@ PoseGraphParams PoseGraphParams::fromConfig(const ConfigReader& reader) {
   p.visualize_camera_size = reader.getDouble("visualize_camera_size");
   if (reader.has("skip_cnt")) p.skip_cnt = reader.getInt("skip_cnt");
   if (reader.has("skip_dis")) p.skip_dis_m = reader.getDouble("skip_dis");
+  if (readAlgorithm(reader) == Algorithm::kOriginal) {
+    p.database_min_dis_m = 0.0;
+    p.pose_graph_window = 0;
+    p.loop_fundamental_check = false;
+    p.brief_max_corners = 0;
+  }
+  p.loop_fundamental_check =
+      readFlagOr(reader, "loop_fundamental_check", p.loop_fundamental_check);
+  if (reader.has("brief_max_corners")) p.brief_max_corners = reader.getInt("brief_max_corners");
   if (reader.has("database_min_dis")) p.database_min_dis_m = reader.getDouble("database_min_dis");
   if (reader.has("database_min_angle")) {
     p.database_min_angle_deg = reader.getDouble("database_min_angle");
@@ -44,6 +54,7 @@ void PoseGraphParams::validate() const {
   requireNonNegative("database_min_dis", database_min_dis_m);
   requireInRange("database_min_angle", database_min_angle_deg, 0.0, 180.0);
   requireInRange("pose_graph_window", pose_graph_window, 0, 100000000);
+  requireInRange("brief_max_corners", brief_max_corners, 0, 1000000);
 }
 
 void PoseGraphParams::print(std::ostream& os) const {
@@ -61,7 +72,10 @@ void PoseGraphParams::print(std::ostream& os) const {
      << "  database_min_dis         " << database_min_dis_m << " m\n"
      << "  database_min_angle       " << database_min_angle_deg << " deg\n"
      << "  pose_graph_window        " << pose_graph_window << " keyframes"
-     << (pose_graph_window == 0 ? " (unbounded)" : "") << "\n";
+     << (pose_graph_window == 0 ? " (unbounded)" : "") << "\n"
+     << "  loop_fundamental_check   " << loop_fundamental_check << "\n"
+     << "  brief_max_corners        " << brief_max_corners
+     << (brief_max_corners == 0 ? " (all)" : "") << "\n";
 }
 
 std::string PoseGraphParams::resultLoopPath() const {

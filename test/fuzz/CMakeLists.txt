@@ -19,7 +19,7 @@ set(vins_fuzz_messages_sources
 # into the node executables only).
 function(vins_fuzz_messages_setup target)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR} ${catkin_INCLUDE_DIRS})
-  target_link_libraries(${target} PRIVATE vins_estimator vins_pose_graph vins_feature_tracker
+  target_link_libraries(${target} PRIVATE vins_estimator vins_pose_graph vins_feature_tracker vins_ros_common
     opencv_imgproc ${catkin_LIBRARIES})
 endfunction()
 

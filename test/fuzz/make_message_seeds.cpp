@@ -85,19 +85,13 @@ sensor_msgs::PointCloud featureCloud(uint32_t nsec) {
   return m;
 }
 
+// The original's layout: points (old x, old y, feature id); one nameless channel holding the old
+// pose (p, q w x y z) and the query keyframe's index.
 sensor_msgs::PointCloud matchPoints(uint32_t nsec) {
   sensor_msgs::PointCloud m;
   m.header = header(nsec);
-  const float whole[8] = {3.0f, 1.0f, 2.0f, 0.5f, 1.0f, 0.0f, 0.0f, 0.0f};
-  const char* names[9] = {"feature_id", "old_index", "old_px", "old_py", "old_pz",
-                          "old_qw",     "old_qx",    "old_qy", "old_qz"};
-  m.channels.resize(9);
-  for (int c = 0; c < 9; ++c) m.channels[c].name = names[c];
-  for (int i = 0; i < 4; ++i) {
-    m.points.push_back(point(0.1f * i, -0.1f * i, 1.0f));
-    m.channels[0].values.push_back(static_cast<float>(20 + i));
-    for (int c = 0; c < 8; ++c) m.channels[c + 1].values.push_back(whole[c]);
-  }
+  for (int i = 0; i < 4; ++i) m.points.push_back(point(0.1f * i, -0.1f * i, 20.0f + i));
+  m.channels = {channel("", {1.0f, 2.0f, 0.5f, 1.0f, 0.0f, 0.0f, 0.0f, 3.0f})};
   return m;
 }
 

@@ -112,7 +112,8 @@ def main():
     if abs(odom["count"] - len(rows)) > 2:
         failures.append(f"{odom['count']} odometry messages but {len(rows)} result rows")
     for name in ("camera_pose", "point_cloud", "history_cloud", "path", "extrinsic",
-                 "keyframe_pose", "keyframe_point"):
+                 "keyframe_pose", "keyframe_point", "relocalization_path", "key_poses",
+                 "camera_pose_visual"):
         if counts["/vins_estimator/" + name]["count"] == 0:
             failures.append(f"no /vins_estimator/{name} message seen")
     if prop["count"] == 0:

@@ -22,6 +22,7 @@ import rospy
 
 NS = "/vins_estimator/"
 ODOMETRY, POINT_CLOUD, OTHER = "nav_msgs/Odometry", "sensor_msgs/PointCloud", "other"
+ARRAY = "an array of messages (no header of its own)"
 TOPICS = {
     NS + "odometry": ODOMETRY,
     NS + "imu_propagate": ODOMETRY,
@@ -32,6 +33,9 @@ TOPICS = {
     NS + "point_cloud": POINT_CLOUD,
     NS + "history_cloud": POINT_CLOUD,
     NS + "path": OTHER,
+    NS + "relocalization_path": OTHER,
+    NS + "key_poses": OTHER,
+    NS + "camera_pose_visual": ARRAY,
     "/imu0": OTHER,
 }
 
@@ -65,6 +69,9 @@ class Counter:
     def callback(self, msg):
         now = time.monotonic()
         buf = msg._buff
+        if self.kind == ARRAY:
+            self.count += 1
+            return
         t, offset = read_header(buf)
         if self.keep_arrival:
             self.arrival.setdefault(t, now)

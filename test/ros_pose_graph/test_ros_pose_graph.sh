@@ -25,7 +25,7 @@ set -u
 tmp=$(mktemp -d)
 export ROS_HOME="$tmp/ros_home"
 mkdir -p "$ROS_HOME"
-launch_pid="" core_pid="" node_pid=""
+launch_pid="" core_pid="" node_pid="" counter_pid=""
 set -m  # background jobs keep SIGINT (see test_ros_estimator.sh)
 stop() {  # stop PID SIGNAL SECONDS: signal, wait, then SIGKILL; returns the exit code
   local pid="$1" sig="$2" secs="$3"
@@ -39,6 +39,7 @@ stop() {  # stop PID SIGNAL SECONDS: signal, wait, then SIGKILL; returns the exi
   wait "$pid" 2>/dev/null
 }
 cleanup() {
+  [[ -n "$counter_pid" ]] && stop "$counter_pid" INT 10
   [[ -n "$node_pid" ]] && stop "$node_pid" INT 10
   [[ -n "$core_pid" ]] && stop "$core_pid" INT 20
   [[ -n "$launch_pid" ]] && stop "$launch_pid" INT 30
@@ -96,6 +97,27 @@ grep -q "vocabulary" <<<"$out" || fail "no message about the vocabulary: $out"
 out=$(timeout 30 rosrun vins pose_graph __name:=pg_no_config 2>&1) && fail "the node ran without ~config_file"
 grep -q "config_file" <<<"$out" || fail "no message about ~config_file: $out"
 echo "missing vocabulary / config: reported, non-zero exit"
+# Strict parameters: a private skip_cnt that contradicts the config's key, a negative
+# optimization period.
+conflict="$tmp/conflict.yaml"
+{ grep -v "^skip_cnt:" "$config"; echo "skip_cnt: 0"; } >"$conflict"
+out=$(timeout 30 rosrun vins pose_graph __name:=pg_conflict _config_file:="$conflict" _skip_cnt:=3 2>&1) \
+  && fail "the node ran with ~skip_cnt contradicting the config"
+grep -q "skip_cnt" <<<"$out" || fail "the contradiction is not named: $out"
+out=$(timeout 30 rosrun vins pose_graph __name:=pg_bad_period _config_file:="$config" \
+  _optimization_period:=-1.0 2>&1) && fail "the node ran with a negative optimization period"
+grep -q "optimization_period" <<<"$out" || fail "the bad period is not named: $out"
+echo "contradicting / invalid private parameters: reported, non-zero exit"
+
+# The original's topics (its rviz file shows them), counted while the bag plays.
+graph_topics=(/pose_graph/pose_graph_path /pose_graph/base_path /pose_graph/path_1
+  /pose_graph/no_loop_path /pose_graph/pose_graph /pose_graph/camera_pose_visual
+  /pose_graph/key_odometrys)
+/usr/bin/python3 "$here/count_messages.py" "$tmp/graph_counts.json" "${graph_topics[@]}" \
+  >"$tmp/counter.log" 2>&1 &
+counter_pid=$!
+sleep 2
+kill -0 "$counter_pid" 2>/dev/null || { cat "$tmp/counter.log"; fail "the message counter died"; }
 
 # 4. Play the bag in real time, wait until the pose graph has caught up, save the map.
 rosbag play -q -d 1 "$tmp/seq.bag" >"$tmp/play.log" 2>&1 || { cat "$tmp/play.log"; fail "rosbag play failed"; }
@@ -109,6 +131,14 @@ for _ in $(seq 60); do
   sleep 1
 done
 kill -0 "$launch_pid" 2>/dev/null || { cat "$tmp/launch.log"; fail "roslaunch died during the run"; }
+stop "$counter_pid" INT 10
+counter_pid=""
+/usr/bin/python3 - "$tmp/graph_counts.json" <<'EOF' || fail "a topic of the original's pose graph stayed silent"
+import json, sys
+counts = json.load(open(sys.argv[1]))
+print("pose graph topics: " + ", ".join(f"{t} {n}" for t, n in counts.items()))
+sys.exit(0 if all(n > 0 for n in counts.values()) else 1)
+EOF
 /usr/bin/python3 "$here/call_empty_service.py" /pose_graph/save_map 60 >"$tmp/save.log" 2>&1 \
   || { cat "$tmp/save.log"; fail "the ~save_map call failed"; }
 [[ -s "$map_dir/pose_graph.txt" && -s "$map_dir/keyframes.bin" ]] || fail "no map in $map_dir"
@@ -149,7 +179,7 @@ core_pid=$!
 for _ in $(seq 300); do rosparam list >/dev/null 2>&1 && break; sleep 0.1; done
 load_config="$tmp/load.yaml"
 sed "s|^load_previous_pose_graph:.*|load_previous_pose_graph: 1|; s|^output_path:.*|output_path: \"$tmp/output2/\"|" "$config" >"$load_config"
-stdbuf -oL -eL rosrun vins pose_graph _config_file:="$load_config" >"$tmp/load.log" 2>&1 &
+stdbuf -oL -eL rosrun vins pose_graph _config_file:="$load_config" </dev/null >"$tmp/load.log" 2>&1 &
 node_pid=$!
 for _ in $(seq 300); do grep -q "writing" "$tmp/load.log" && break; sleep 0.1; done
 grep -q "loaded [0-9]* keyframes" "$tmp/load.log" || { cat "$tmp/load.log"; fail "the map was not loaded"; }
@@ -159,6 +189,13 @@ node_rc=$?
 node_pid=""
 [[ $node_rc -eq 0 ]] || { cat "$tmp/load.log"; fail "the loading node exited with $node_rc on SIGINT"; }
 grep -q "terminate called" "$tmp/load.log" && fail "std::terminate on the loading node's shutdown"
+grep -q "type s + Enter" "$tmp/load.log" && fail "a key reader without a terminal"
+# The original's keys in a terminal: n starts a new sequence, s saves the map, Ctrl-C exits.
+/usr/bin/python3 "$here/keys_in_terminal.py" "$tmp/keys.log" \
+  rosrun vins pose_graph __name:=pg_keys _config_file:="$load_config" \
+  || { cat "$tmp/keys.log"; fail "the keys in the terminal"; }
+grep -q "terminate called" "$tmp/keys.log" && fail "std::terminate on the keyed node's shutdown"
+echo "keys: n and s in a terminal, clean exit"
 n_loaded=$(grep -o "loaded=[0-9]*" "$tmp/load.log" | cut -d= -f2)
 n_rows=$(wc -l <"$loop_csv")
 [[ "$n_loaded" == "$n_rows" ]] || fail "loaded $n_loaded keyframes, the first run had $n_rows"

@@ -157,7 +157,7 @@ vins_test::SimRunOptions loopRun(const LoopSetup& setup, LoopRecord* record) {
 
     RelocalizationRequest request;
     request.query_t_ns = query.t_ns;
-    request.old_index = 7;
+    request.match_index = 7;
     request.R_w_b_old = setup.G * record->T_truth_old.linear();
     request.p_w_b_old = setup.G * record->T_truth_old.translation() + setup.g;
     const Eigen::Isometry3d T_c_w_old = (record->T_truth_old * T_b_c).inverse();
@@ -205,7 +205,7 @@ TEST(EstimatorRelocalization, RecoversTheLoopsRelativePoseAndTheDrift) {
   ASSERT_TRUE(record.result.has_value()) << "the request was not used in a solve";
   const RelocalizationResult& r = *record.result;
   EXPECT_EQ(r.query_t_ns, record.sent->query_t_ns);
-  EXPECT_EQ(r.old_index, 7);
+  EXPECT_EQ(r.match_index, 7);
   EXPECT_GE(r.terms, 30);
   EXPECT_LE(r.terms, static_cast<int>(record.sent->points.size()));
 

@@ -25,12 +25,6 @@ std::int64_t stampNs(const std_msgs::Header& header) {
          static_cast<std::int64_t>(header.stamp.nsec);
 }
 
-ros::Time toRosTime(std::int64_t t_ns) {
-  ros::Time t;
-  t.fromNSec(t_ns > 0 ? static_cast<std::uint64_t>(t_ns) : 0U);
-  return t;
-}
-
 ImuSample toImuSample(const sensor_msgs::Imu& msg) {
   const auto& a = msg.linear_acceleration;
   const auto& w = msg.angular_velocity;
@@ -43,27 +37,31 @@ ImuSample toImuSample(const sensor_msgs::Imu& msg) {
 
 namespace {
 
-/// Finds the channels named @p names in @p msg, each with one value per point; false with a
-/// reason in @p error otherwise.
+/// The channel of @p msg holding role @p c of @p names: the one named names[c], else (the
+/// original's layout, nameless channels in the role order) channel c when its name is empty. It
+/// must hold one value per point. nullptr with a reason in @p error otherwise.
 template <std::size_t N>
-bool findChannels(const sensor_msgs::PointCloud& msg, const std::array<const char*, N>& names,
-                  std::array<const std::vector<float>*, N>* channels, std::string* error) {
-  for (std::size_t c = 0; c < N; ++c) {
-    const std::vector<float>*& found = (*channels)[c];
-    for (const sensor_msgs::ChannelFloat32& channel : msg.channels) {
-      if (channel.name == names[c]) found = &channel.values;
-    }
-    if (found == nullptr) {
-      *error = std::string("no channel '") + names[c] + "'";
-      return false;
-    }
-    if (found->size() != msg.points.size()) {
-      *error = std::string("channel '") + names[c] + "' has " + std::to_string(found->size()) +
-               " values for " + std::to_string(msg.points.size()) + " points";
-      return false;
-    }
+const std::vector<float>* findChannel(const sensor_msgs::PointCloud& msg,
+                                      const std::array<const char*, N>& names, std::size_t c,
+                                      std::string* error) {
+  const std::vector<float>* found = nullptr;
+  for (const sensor_msgs::ChannelFloat32& channel : msg.channels) {
+    if (channel.name == names[c]) found = &channel.values;
   }
-  return true;
+  if (found == nullptr && c < msg.channels.size() && msg.channels[c].name.empty()) {
+    found = &msg.channels[c].values;
+  }
+  if (found == nullptr) {
+    *error = std::string("no channel '") + names[c] + "' and no nameless channel " +
+             std::to_string(c);
+    return nullptr;
+  }
+  if (found->size() != msg.points.size()) {
+    *error = std::string("channel '") + names[c] + "' has " + std::to_string(found->size()) +
+             " values for " + std::to_string(msg.points.size()) + " points";
+    return nullptr;
+  }
+  return found;
 }
 
 }  // namespace
@@ -73,7 +71,10 @@ std::optional<tracker::FeatureFrame> fromFeatureCloud(const sensor_msgs::PointCl
   const std::array<const char*, 5> names = {"id_of_point", "u_of_point", "v_of_point",
                                             "velocity_x_of_point", "velocity_y_of_point"};
   std::array<const std::vector<float>*, 5> ch{};
-  if (!findChannels(msg, names, &ch, error)) return std::nullopt;
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    ch[c] = findChannel(msg, names, c, error);
+    if (ch[c] == nullptr) return std::nullopt;
+  }
   tracker::FeatureFrame frame;
   frame.t_ns = stampNs(msg.header);
   frame.publish = true;
@@ -173,35 +174,31 @@ sensor_msgs::PointCloud toKeyframePoints(const std::vector<KeyframePoint>& point
 
 std::optional<RelocalizationRequest> fromMatchPoints(const sensor_msgs::PointCloud& msg,
                                                      std::string* error) {
-  const std::array<const char*, 9> names = {"feature_id", "old_index", "old_px",
-                                            "old_py",     "old_pz",    "old_qw",
-                                            "old_qx",     "old_qy",    "old_qz"};
   if (msg.points.empty()) {
     *error = "no points";
     return std::nullopt;
   }
-  std::array<const std::vector<float>*, 9> ch{};
-  if (!findChannels(msg, names, &ch, error)) return std::nullopt;
-  // The whole-match values, from the first point.
-  std::array<double, 8> whole{};
-  for (std::size_t c = 1; c < names.size(); ++c) whole[c - 1] = (*ch[c])[0];
-  const Eigen::Vector3d p(whole[1], whole[2], whole[3]);
-  const Eigen::Quaterniond q(whole[4], whole[5], whole[6], whole[7]);
-  if (!std::isfinite(whole[0]) || whole[0] < 0.0 || !p.allFinite() || !q.coeffs().allFinite() ||
+  if (msg.channels.empty() || msg.channels[0].values.size() < 8) {
+    *error = "channel 0 must hold the old pose (px, py, pz, qw, qx, qy, qz) and the index";
+    return std::nullopt;
+  }
+  const std::vector<float>& whole = msg.channels[0].values;
+  const Eigen::Vector3d p(whole[0], whole[1], whole[2]);
+  const Eigen::Quaterniond q(whole[3], whole[4], whole[5], whole[6]);
+  const double index = whole[7];
+  if (!std::isfinite(index) || index < 0.0 || !p.allFinite() || !q.coeffs().allFinite() ||
       std::abs(q.norm() - 1.0) > 1e-3) {
-    *error = "the old keyframe's index or pose is not valid";
+    *error = "the old keyframe's pose or the match's index is not valid";
     return std::nullopt;
   }
   RelocalizationRequest request;
   request.query_t_ns = stampNs(msg.header);
-  request.old_index = static_cast<int>(std::lround(whole[0]));
+  request.match_index = static_cast<int>(std::lround(index));
   request.R_w_b_old = q.normalized().toRotationMatrix();
   request.p_w_b_old = p;
-  for (std::size_t i = 0; i < msg.points.size(); ++i) {
-    const float id = (*ch[0])[i];
-    const geometry_msgs::Point32& pt = msg.points[i];
-    if (!std::isfinite(id) || !std::isfinite(pt.x) || !std::isfinite(pt.y)) continue;
-    request.points.push_back({static_cast<std::int64_t>(std::llround(id)),
+  for (const geometry_msgs::Point32& pt : msg.points) {
+    if (!std::isfinite(pt.z) || !std::isfinite(pt.x) || !std::isfinite(pt.y)) continue;
+    request.points.push_back({static_cast<std::int64_t>(std::llround(pt.z)),
                               Eigen::Vector2d(pt.x, pt.y)});
   }
   return request;
@@ -213,7 +210,7 @@ nav_msgs::Odometry toReloRelativePose(const RelocalizationResult& result) {
   odom.header.frame_id = "world";
   odom.pose.pose = toPose(result.p_old_query, Eigen::Quaterniond(result.R_old_query).normalized());
   odom.twist.twist.linear.x = result.relative_yaw_deg;
-  odom.twist.twist.linear.y = result.old_index;
+  odom.twist.twist.linear.y = result.match_index;
   return odom;
 }
 

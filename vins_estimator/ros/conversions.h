@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "visualization.h"
 #include "vins/estimator/estimator.h"
 #include "vins/estimator/feature_manager.h"
 #include "vins/estimator/imu_propagator.h"
@@ -27,8 +28,7 @@ namespace vins::estimator::ros_conversions {
 
 /// @brief The stamp of @p header in integer nanoseconds.
 std::int64_t stampNs(const std_msgs::Header& header);
-/// @brief Integer nanoseconds as a ros::Time (negative stamps clamp to 0).
-ros::Time toRosTime(std::int64_t t_ns);
+using vins::ros_common::toRosTime;
 
 /// @brief The sample of a sensor_msgs/Imu (linear_acceleration = specific force [m/s^2],
 /// angular_velocity [rad/s]), NaN and inf values included: the node's ImuGuard drops and counts
@@ -36,7 +36,8 @@ ros::Time toRosTime(std::int64_t t_ns);
 ImuSample toImuSample(const sensor_msgs::Imu& msg);
 
 /// @brief The FeatureFrame of VINS-Mono's `feature` message (points = (x, y, 1); channels
-/// id_of_point, u_of_point, v_of_point, velocity_x_of_point, velocity_y_of_point, found by name).
+/// id_of_point, u_of_point, v_of_point, velocity_x_of_point, velocity_y_of_point, found by name,
+/// or, as the original's tracker sends them, nameless in that order).
 /// The message carries only points tracked at least twice, not their count: track_count is set to
 /// 2 (publishable). The frame has publish = true and restart = false. Returns nullopt, with a
 /// reason in @p error, when a channel is missing, its length differs from the points', or a value
@@ -68,17 +69,19 @@ sensor_msgs::PointCloud toPointCloud(const std::vector<Eigen::Vector3d>& points_
 sensor_msgs::PointCloud toKeyframePoints(const std::vector<KeyframePoint>& points,
                                          const ros::Time& stamp);
 
-/// @brief The pose graph's `match_points` (layout in pose_graph/ros/conversions.h: points = old
-/// normalized (x, y, 1), stamp = the query keyframe, channels "feature_id", "old_index", "old_px"
-/// .. "old_qz" found by name, one value per point). nullopt with a reason in @p error when a
-/// channel is missing or of the wrong length, the cloud is empty, or the old pose is not finite.
-/// Non-finite points are skipped.
+/// @brief The pose graph's `match_points`, the original's layout: header.stamp = the query
+/// keyframe; points[i] = (x, y) on the old keyframe's normalized plane, z = the estimator's feature
+/// id of the matched query point; channel 0 (its name is not read) holds eight values: the old
+/// keyframe's body position (3) and orientation (w, x, y, z) in the pose graph's world, then the
+/// match's index in the pose graph (the query keyframe's), returned on relo_relative_pose. nullopt
+/// with a reason in @p error when the cloud is empty, channel 0 is shorter, or the pose or index
+/// is not valid. Non-finite points are skipped.
 std::optional<RelocalizationRequest> fromMatchPoints(const sensor_msgs::PointCloud& msg,
                                                      std::string* error);
 
 /// @brief VINS-Mono's `relo_relative_pose`: header.stamp = the query frame, pose = the query body
-/// pose in the old body frame, twist.linear.x = the relative yaw [deg], twist.linear.y = the old
-/// keyframe's pose-graph index.
+/// pose in the old body frame, twist.linear.x = the relative yaw [deg], twist.linear.y = the
+/// match's index as match_points sent it (the query keyframe's pose-graph index).
 nav_msgs::Odometry toReloRelativePose(const RelocalizationResult& result);
 
 }  // namespace vins::estimator::ros_conversions

@@ -3,9 +3,10 @@
 // Thin ROS node around vins::estimator::Estimator. Subscribes `imu_topic` (sensor_msgs/Imu),
 // /feature_tracker/feature (sensor_msgs/PointCloud), /feature_tracker/restart (std_msgs/Bool) and
 // /pose_graph/match_points (the relocalization input, sensor_msgs/PointCloud); publishes under ~
-// (VINS-Mono's names): imu_propagate (IMU rate), odometry, path, camera_pose, point_cloud,
-// history_cloud, extrinsic, keyframe_pose, keyframe_point, relo_relative_pose (after a solve with
-// a relocalization), and tf world->body, body->camera; writes
+// (VINS-Mono's names and layouts, docs/topics.md): imu_propagate (IMU rate), odometry,
+// camera_pose, extrinsic, keyframe_pose, keyframe_point, relo_relative_pose (after a solve with a
+// relocalization), tf world->body, body->camera; for subscribers only: path, relocalization_path,
+// point_cloud, history_cloud, key_poses (Marker), camera_pose_visual (MarkerArray); writes
 // <output_path>/vins_result_no_loop.csv like the offline runner.
 //
 // Threads: the ROS callbacks (ros::spin) only convert and queue; one worker owns the
@@ -20,6 +21,8 @@
 #include <sensor_msgs/PointCloud.h>
 #include <std_msgs/Bool.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <visualization_msgs/Marker.h>
+#include <visualization_msgs/MarkerArray.h>
 
 #include <atomic>
 #include <cstdint>
@@ -42,6 +45,7 @@
 #include "conversions.h"
 #include "measurement_buffer.h"
 #include "vins/estimator/estimator.h"
+#include "vins/estimator/estimator_choices.h"
 #include "vins/estimator/estimator_params.h"
 #include "vins/estimator/imu_guard.h"
 #include "vins/estimator/imu_propagator.h"
@@ -51,6 +55,7 @@ namespace {
 
 namespace conv = vins::estimator::ros_conversions;
 namespace est = vins::estimator;
+namespace viz = vins::ros_common;
 using est::ros_node::Measurement;
 using est::ros_node::MeasurementBuffer;
 using est::ros_node::RestartRequest;
@@ -77,18 +82,21 @@ void writeExtrinsic(const std::string& path, const Eigen::Matrix3d& R, const Eig
   fs << "extrinsicRotation" << Rm << "extrinsicTranslation" << tm;
 }
 
-/// The nodes' estimator: real-time solver limit (as the original), pose covariance on.
-est::EstimatorOptions nodeEstimatorOptions() {
-  est::EstimatorOptions o;
+/// The nodes' estimator: the config's algorithm choices, the real-time solver limit (as the
+/// original), pose covariance on.
+est::EstimatorOptions nodeEstimatorOptions(const std::string& config_file) {
+  est::EstimatorOptions o = est::estimatorOptionsFromConfig(vins::ConfigReader(config_file));
+  o.use_solver_time_limit = true;
   o.compute_pose_covariance = true;
   return o;
 }
 
 class EstimatorNode {
  public:
-  EstimatorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, const est::EstimatorParams& params)
+  EstimatorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, const est::EstimatorParams& params,
+                const est::EstimatorOptions& options)
       : params_(params),
-        estimator_(params, nodeEstimatorOptions()),
+        estimator_(params, options),
         result_(params.resultNoLoopPath()),
         propagator_(est::gravityWorld(params.g_norm)) {
     if (!result_) throw std::runtime_error(params.resultNoLoopPath() + ": cannot be written");
@@ -102,7 +110,12 @@ class EstimatorNode {
     keyframe_pose_pub_ = pnh.advertise<nav_msgs::Odometry>("keyframe_pose", 1000);
     keyframe_point_pub_ = pnh.advertise<sensor_msgs::PointCloud>("keyframe_point", 1000);
     relo_relative_pose_pub_ = pnh.advertise<nav_msgs::Odometry>("relo_relative_pose", 1000);
+    relocalization_path_pub_ = pnh.advertise<nav_msgs::Path>("relocalization_path", 1000);
+    key_poses_pub_ = pnh.advertise<visualization_msgs::Marker>("key_poses", 1000);
+    camera_pose_visual_pub_ =
+        pnh.advertise<visualization_msgs::MarkerArray>("camera_pose_visual", 1000);
     path_.header.frame_id = "world";
+    relocalization_path_.header.frame_id = "world";
     imu_sub_ = nh.subscribe(params.imu_topic, 2000, &EstimatorNode::onImu, this,
                             ros::TransportHints().tcpNoDelay());
     feature_sub_ = nh.subscribe("/feature_tracker/feature", 2000, &EstimatorNode::onFeature, this);
@@ -284,6 +297,7 @@ class EstimatorNode {
   /// @p imu_discontinuity: the IMU guard's kRestart; the synchronizer then also forgets its IMU,
   /// so that no frame is integrated across the gap.
   void restart(bool imu_discontinuity = false) {
+    drift_ = Drift{};
     if (imu_discontinuity) {
       sync_.restart();
     } else {
@@ -357,19 +371,49 @@ class EstimatorNode {
     }
     odometry_pub_.publish(odom);
 
+    // The paths grow with the flight: kept always, sent only to subscribers.
     geometry_msgs::PoseStamped pose;
     pose.header = odom.header;
     pose.pose = odom.pose.pose;
     path_.header.stamp = stamp;
     path_.poses.push_back(pose);
-    path_pub_.publish(path_);
+    if (path_pub_.getNumSubscribers() > 0) path_pub_.publish(path_);
+    if (const std::optional<est::RelocalizationResult>& relo = estimator_.lastRelocalization()) {
+      drift_ = Drift{relo->R_drift, relo->p_drift};
+    }
+    // The pose in the pose graph's world, as the last relocalization put it (the original's
+    // relocalization_path: drift_correct_r / drift_correct_t applied to the VIO pose).
+    pose.pose = conv::toPose(drift_.R * state.p_w_b + drift_.p,
+                             Eigen::Quaterniond(drift_.R * state.q_w_b.toRotationMatrix()));
+    relocalization_path_.header.stamp = stamp;
+    relocalization_path_.poses.push_back(pose);
+    if (relocalization_path_pub_.getNumSubscribers() > 0) {
+      relocalization_path_pub_.publish(relocalization_path_);
+    }
 
     const Eigen::Quaterniond q_w_c = (state.q_w_b * q_b_c).normalized();
     const Eigen::Vector3d p_w_c = state.p_w_b + state.q_w_b * p_b_c;
     camera_pose_pub_.publish(conv::toOdometry(p_w_c, q_w_c, stamp, "world", "camera"));
+    if (camera_pose_visual_pub_.getNumSubscribers() > 0) {
+      Eigen::Isometry3d T_w_c = Eigen::Isometry3d::Identity();
+      T_w_c.linear() = q_w_c.toRotationMatrix();
+      T_w_c.translation() = p_w_c;
+      camera_pose_visual_pub_.publish(viz::toCameraMarkers(T_w_c, 0.4, stamp, "camera_pose_visual",
+                                                           viz::Rgba{0.0f, 1.0f, 0.0f, 1.0f}));
+    }
     extrinsic_pub_.publish(conv::toOdometry(p_b_c, q_b_c.normalized(), stamp, "world", "camera"));
-    point_cloud_pub_.publish(conv::toPointCloud(estimator_.windowPoints(), stamp, "world"));
-    if (!estimator_.marginalizedPoints().empty()) {
+    if (key_poses_pub_.getNumSubscribers() > 0) {
+      std::vector<Eigen::Vector3d> window;
+      for (int i = 0; i <= estimator_.frameCount(); ++i) {
+        window.push_back(estimator_.windowState(i).p_w_b);
+      }
+      key_poses_pub_.publish(viz::toPositionsMarker(window, stamp, "key_poses", 0.05,
+                                                    viz::Rgba{1.0f, 0.0f, 0.0f, 1.0f}));
+    }
+    if (point_cloud_pub_.getNumSubscribers() > 0) {
+      point_cloud_pub_.publish(conv::toPointCloud(estimator_.windowPoints(), stamp, "world"));
+    }
+    if (history_cloud_pub_.getNumSubscribers() > 0 && !estimator_.marginalizedPoints().empty()) {
       history_cloud_pub_.publish(
           conv::toPointCloud(estimator_.marginalizedPoints(), stamp, "world"));
     }
@@ -400,7 +444,13 @@ class EstimatorNode {
   est::Estimator estimator_;
   est::MeasurementSynchronizer sync_;
   std::ofstream result_;
-  nav_msgs::Path path_;
+  nav_msgs::Path path_, relocalization_path_;
+  /// VIO world -> the pose graph's, from the last relocalization (RelocalizationResult).
+  struct Drift {
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  };
+  Drift drift_;
   tf2_ros::TransformBroadcaster tf_;
   // Shared between the IMU callback and the worker, under propagate_mutex_.
   std::mutex propagate_mutex_;
@@ -422,7 +472,7 @@ class EstimatorNode {
 
   ros::Publisher imu_propagate_pub_, odometry_pub_, path_pub_, camera_pose_pub_, point_cloud_pub_,
       history_cloud_pub_, extrinsic_pub_, keyframe_pose_pub_, keyframe_point_pub_,
-      relo_relative_pose_pub_;
+      relo_relative_pose_pub_, relocalization_path_pub_, key_poses_pub_, camera_pose_visual_pub_;
   ros::Subscriber imu_sub_, feature_sub_, restart_sub_, match_sub_;
 };
 
@@ -442,11 +492,13 @@ int main(int argc, char** argv) {
   std::unique_ptr<EstimatorNode> node;
   try {
     const est::EstimatorParams params = est::EstimatorParams::fromYaml(config_file);
+    const est::EstimatorOptions options = nodeEstimatorOptions(config_file);
     std::ostringstream os;
     params.print(os);
+    est::printChoices(options, os);
     ROS_INFO("%s", os.str().c_str());
     std::filesystem::create_directories(params.output_path);
-    node = std::make_unique<EstimatorNode>(nh, pnh, params);
+    node = std::make_unique<EstimatorNode>(nh, pnh, params, options);
   } catch (const std::exception& e) {
     ROS_FATAL("vins_estimator: %s", e.what());
     return 1;

@@ -22,6 +22,14 @@ namespace vins::estimator {
 
 namespace {
 
+/// The visual terms' robust loss of @p options (Huber or Cauchy, at visual_loss_scale).
+std::shared_ptr<const ceres::LossFunction> visualLoss(const EstimatorOptions& options) {
+  if (options.visual_loss == VisualLoss::kCauchy) {
+    return std::make_shared<ceres::CauchyLoss>(options.visual_loss_scale);
+  }
+  return std::make_shared<ceres::HuberLoss>(options.visual_loss_scale);
+}
+
 void poseToArray(const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double* out) {
   const Eigen::Quaterniond q(R);
   out[0] = p.x();
@@ -97,7 +105,7 @@ void Estimator::fromParameterBlocks() {
     // The old keyframe's solved pose, re-anchored like the window (the original's relo_r/relo_t).
     RelocalizationResult r;
     r.query_t_ns = pending_relo_->query_t_ns;
-    r.old_index = pending_relo_->old_index;
+    r.match_index = pending_relo_->match_index;
     r.window_index = relo_slot_;
     r.R_vio_b_old = rot_diff * rotationOf(para_relo_pose_.data());
     r.p_vio_b_old = rot_diff * (Eigen::Map<const Eigen::Vector3d>(para_relo_pose_.data()) - p0_opt) +
@@ -227,7 +235,7 @@ void Estimator::optimize() {
                              {para_pose_[j - 1].data(), para_speed_bias_[j - 1].data(),
                               para_pose_[j].data(), para_speed_bias_[j].data()});
   }
-  ceres::HuberLoss loss(options_.visual_loss_scale);
+  const std::shared_ptr<const ceres::LossFunction> loss = visualLoss(options_);
   std::vector<std::shared_ptr<const ceres::CostFunction>> oldest_visual;
   std::size_t k = 0;
   for (const FeatureTrack& t : features_.tracks()) {
@@ -240,18 +248,18 @@ void Estimator::optimize() {
       keep.push_back(factor);
       if (i == 0) oldest_visual.push_back(factor);
       if (useTimedFactor()) {
-        problem.addResidualBlock(factor.get(), &loss,
+        problem.addResidualBlock(factor.get(), loss.get(),
                                  {para_pose_[i].data(), para_pose_[i + j].data(),
                                   para_ex_pose_.data(), inv_depth, para_td_.data()});
       } else {
-        problem.addResidualBlock(factor.get(), &loss,
+        problem.addResidualBlock(factor.get(), loss.get(),
                                  {para_pose_[i].data(), para_pose_[i + j].data(),
                                   para_ex_pose_.data(), inv_depth});
       }
     }
   }
 
-  relo_slot_ = addRelocalizationTerms(&problem, &loss, &keep);
+  relo_slot_ = addRelocalizationTerms(&problem, loss.get(), &keep);
 
   const double time_limit_s =
       !options_.use_solver_time_limit     ? 0.0
@@ -297,7 +305,7 @@ void Estimator::optimize() {
     int visual = 0;
     int outliers = 0;
     for (int i = 0; i < problem.numResidualBlocks(); ++i) {
-      if (problem.residuals()[static_cast<std::size_t>(i)].loss != &loss) continue;
+      if (problem.residuals()[static_cast<std::size_t>(i)].loss != loss.get()) continue;
       Eigen::Vector2d r;
       ++visual;
       if (!problem.evaluateResidual(i, r.data()) || !(r.squaredNorm() <= kVisualOutlierChi2)) {
@@ -391,7 +399,7 @@ void Estimator::marginalize(
                              para_pose_[1].data(), para_speed_bias_[1].data()},
                             {0, 1});
     }
-    auto loss = std::make_shared<ceres::HuberLoss>(options_.visual_loss_scale);
+    const std::shared_ptr<const ceres::LossFunction> loss = visualLoss(options_);
     std::size_t k = 0;
     std::size_t shared = 0;  // the solve's factors: the same tracks, visited in the same order
     for (const FeatureTrack& t : features_.tracks()) {

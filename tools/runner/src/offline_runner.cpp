@@ -23,6 +23,7 @@
 #include "vins/common/rate_limited_log.h"
 #include "vins/common/sample_stats.h"
 #include "vins/estimator/estimator.h"
+#include "vins/estimator/estimator_choices.h"
 #include "vins/estimator/measurement_sync.h"
 #include "vins/feature_tracker/feature_tracker.h"
 #include "vins/pose_graph/loop_closure.h"
@@ -70,7 +71,7 @@ Eigen::Isometry3d isometry(const Eigen::Quaterniond& q, const Eigen::Vector3d& p
 estimator::RelocalizationRequest relocalizationRequest(const pose_graph::RelocalizationMatch& m) {
   estimator::RelocalizationRequest request;
   request.query_t_ns = m.query_t_ns;
-  request.old_index = m.match.old_index;
+  request.match_index = m.match.query_index;  // as the pose graph node sends it
   request.R_w_b_old = m.T_w_b_old.linear();
   request.p_w_b_old = m.T_w_b_old.translation();
   const std::size_t n = std::min(m.feature_ids.size(), m.match.old_norm.size());
@@ -167,12 +168,15 @@ RunSummary runOffline(const RunnerOptions& options) {
   const std::vector<int64_t>& image_t_ns = dataset->imageStamps();
   const std::vector<estimator::ImuSample>& imu = dataset->imu();
   tracker::FeatureTracker tracker(tracker_params, camera);
-  estimator::EstimatorOptions est_options;
+  estimator::EstimatorOptions est_options = estimator::estimatorOptionsFromConfig(reader);
   // Deterministic by default: iterations only, not wall time.
   est_options.use_solver_time_limit = options.solver_time_limit;
   est_options.compute_pose_covariance = options.pose_covariance;
-  est_options.window_solver = options.ceres_window_solver ? estimator::WindowSolverKind::kCeres
-                                                          : estimator::WindowSolverKind::kOwn;
+  if (!options.window_solver.empty()) {
+    est_options.window_solver = options.window_solver == "ceres"
+                                    ? estimator::WindowSolverKind::kCeres
+                                    : estimator::WindowSolverKind::kOwn;
+  }
   estimator::Estimator estimator(est_params, est_options);
   estimator::MeasurementSynchronizer sync;
 
@@ -281,7 +285,7 @@ RunSummary runOffline(const RunnerOptions& options) {
       if (loop && estimator.lastRelocalization()) {
         // As relo_relative_pose to the pose graph node: the refined loop replaces the PnP value.
         const estimator::RelocalizationResult& r = *estimator.lastRelocalization();
-        loop->refineLoop(r.query_t_ns, r.old_index,
+        loop->refineLoop(r.query_t_ns, r.match_index,
                          isometry(Eigen::Quaterniond(r.R_old_query), r.p_old_query),
                          r.relative_yaw_deg);
       }

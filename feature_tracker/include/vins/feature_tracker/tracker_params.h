@@ -30,7 +30,8 @@ struct TrackerParams {
   int klt_window_px = 21;                  ///< `klt_window` (optional): LK window side [px]
   int klt_pyramid_levels = 3;              ///< `klt_pyramid_levels` (optional): LK levels above 0
   /// `track_refinement` (optional, ours): re-align every point on published images to its
-  /// appearance where it was detected (patch_refiner.h), removing LK's drift; 0 is the original.
+  /// appearance where it was detected (patch_refiner.h), removing LK's drift; 0 is the original
+  /// (the default with `algorithm: original`).
   bool track_refinement = true;
 
   /// @brief Reads every key from @p reader, then validate(); throws ConfigError naming the key.

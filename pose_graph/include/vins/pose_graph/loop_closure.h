@@ -134,12 +134,12 @@ class LoopClosure {
     return graph_.correct(T_w_b_vio, sequence_);
   }
   const std::optional<RelocalizationMatch>& lastLoop() const { return last_loop_; }
-  /// @brief The estimator's relocalization of the loop found for the keyframe stamped
-  /// @p query_t_ns (relo_relative_pose): its refined query-in-old pose replaces the loop edge's
-  /// PnP value when plausible (the original's bounds: relative yaw under 30 degrees, translation
-  /// under 20 m). Returns false (counted in stats().refinements_rejected) otherwise, or when that
-  /// keyframe has no loop to @p old_index.
-  bool refineLoop(int64_t query_t_ns, int old_index, const Eigen::Isometry3d& T_old_query,
+  /// @brief The estimator's relocalization of the loop of keyframe @p query_index (stamped
+  /// @p query_t_ns), as relo_relative_pose carries it: its refined query-in-old pose replaces the
+  /// loop edge's PnP value when plausible (the original's bounds: relative yaw under 30 degrees,
+  /// translation under 20 m). Returns false (counted in stats().refinements_rejected) otherwise,
+  /// or when that keyframe does not exist, has another stamp or has no loop.
+  bool refineLoop(int64_t query_t_ns, int query_index, const Eigen::Isometry3d& T_old_query,
                   double relative_yaw_deg);
   /// @brief Updates the camera pose in the body frame (the estimator's extrinsic); ignored when
   /// not finite or without loop detection.

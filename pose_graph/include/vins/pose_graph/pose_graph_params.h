@@ -37,6 +37,15 @@ struct PoseGraphParams {
   /// put them (PoseGraphOptimizerParams::optimization_window); 0: all since the oldest loop
   /// keyframe, the original's problem, which grows with the time flown.
   int pose_graph_window = PoseGraphOptimizerParams::kDefaultOptimizationWindow;
+  /// `loop_fundamental_check` (optional, ours): the 2D-2D fundamental-matrix check of a loop
+  /// candidate before PnP; the original has none.
+  bool loop_fundamental_check = true;
+  /// `brief_max_corners` (optional): the strongest this many FAST corners of a keyframe are
+  /// described, as the VINS-Mono T-RO paper writes (section VII-A: 500); 0 keeps all, as the
+  /// original's code does.
+  int brief_max_corners = 500;
+  /// With `algorithm: original` the defaults of database_min_dis, pose_graph_window,
+  /// loop_fundamental_check and brief_max_corners are the original's (0, 0, 0, 0).
 
   /// @brief Reads every key from @p reader, then validate(); throws ConfigError naming the key.
   static PoseGraphParams fromConfig(const ConfigReader& reader);

@@ -45,6 +45,9 @@ class ExtrinsicRotationCalibrator;
 /// @brief The solver of the window (EstimatorOptions::window_solver).
 enum class WindowSolverKind { kOwn, kCeres };
 
+/// @brief The robust loss of the visual terms (EstimatorOptions::visual_loss).
+enum class VisualLoss { kHuber, kCauchy };
+
 /// @brief Why the last failure check reset the estimator (kNone: no failure).
 enum class FailureReason {
   kNone,
@@ -141,7 +144,9 @@ struct EstimatorOptions {
   FailureThresholds failure;
   /// The gate of each new frame against the window while tracking (ours; the original has none).
   FrameConsistencyParams frame_consistency;
-  double visual_loss_scale = 1.0;   ///< Huber scale of the visual terms (seed 003 eq. 15)
+  double visual_loss_scale = 1.0;   ///< scale of the visual terms' robust loss
+  /// Huber, as the VINS-Mono T-RO paper writes (eq. 15), or Cauchy, as the original's code has it.
+  VisualLoss visual_loss = VisualLoss::kHuber;
   double init_interval_s = 0.1;     ///< initialization tried at most this often
   /// The alignment is refused when the window's IMU excitation (std of the mean specific force
   /// per interval) is below this [m/s^2]: the check the original computes with a never-reset

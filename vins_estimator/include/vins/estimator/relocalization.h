@@ -32,7 +32,9 @@ struct RelocalizationPoint {
 /// @brief A verified loop as the pose graph sends it (/pose_graph/match_points).
 struct RelocalizationRequest {
   int64_t query_t_ns = 0;  ///< image stamp of the query keyframe (a window frame)
-  int old_index = -1;      ///< the old keyframe's pose-graph index
+  /// The pose graph's index of the match, returned with the result (relo_relative_pose); the
+  /// original's pose graph sends the query keyframe's index.
+  int match_index = -1;
   /// The old keyframe's body pose in the pose graph's (loop-corrected) world.
   Eigen::Matrix3d R_w_b_old = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_w_b_old = Eigen::Vector3d::Zero();
@@ -42,7 +44,7 @@ struct RelocalizationRequest {
 /// @brief What one relocalized solve found.
 struct RelocalizationResult {
   int64_t query_t_ns = 0;
-  int old_index = -1;
+  int match_index = -1;  ///< RelocalizationRequest::match_index of the request
   int window_index = -1;  ///< the query frame's window slot at the solve
   int terms = 0;          ///< visual terms added (matched features solved in the window)
   /// The old keyframe's body pose in the VIO world, as the window solved it.

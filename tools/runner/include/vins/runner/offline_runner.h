@@ -32,8 +32,9 @@ struct RunnerOptions {
   /// and LK over the cores (same output; on `short`, 2 cores, 10-25 % less wall time, CPU time
   /// within the +-15 % spread between runs).
   int opencv_threads = 1;
-  /// The window's solver: ours (the default) or Ceres as the original (for comparisons).
-  bool ceres_window_solver = false;
+  /// The window's solver, "own" or "ceres"; empty: the config's choice (`window_solver`, else
+  /// what `algorithm` implies; estimator_choices.h).
+  std::string window_solver;
 };
 
 /// @brief Median and 95th percentile of a per-frame time [ms].

@@ -1,0 +1,105 @@
+// The config's `algorithm` switch and the single-choice keys that override it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "vins/common/algorithm_choice.h"
+#include "vins/common/config_reader.h"
+#include "vins/estimator/estimator_choices.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace est = vins::estimator;
+
+/// A config file holding @p lines only (the choices need no other key).
+std::string writeConfig(const std::string& name, const std::string& lines) {
+  const fs::path dir = fs::temp_directory_path() / "vins_test_algorithm_choices";
+  fs::create_directories(dir);
+  const fs::path path = dir / (name + ".yaml");
+  std::ofstream(path) << "%YAML:1.0\n---\n" << lines;
+  return path.string();
+}
+
+est::EstimatorOptions optionsOf(const std::string& name, const std::string& lines) {
+  return est::estimatorOptionsFromConfig(vins::ConfigReader(writeConfig(name, lines)));
+}
+
+void expectOurs(const est::EstimatorOptions& o) {
+  const est::EstimatorOptions ours;
+  EXPECT_EQ(o.window_solver, est::WindowSolverKind::kOwn);
+  EXPECT_EQ(o.visual_loss, est::VisualLoss::kHuber);
+  EXPECT_TRUE(o.frame_consistency.enabled);
+  EXPECT_EQ(o.max_init_imu_chi2, ours.max_init_imu_chi2);
+  EXPECT_EQ(o.max_init_visual_outlier_fraction, ours.max_init_visual_outlier_fraction);
+  EXPECT_EQ(o.max_init_gyro_bias, ours.max_init_gyro_bias);
+  EXPECT_EQ(o.min_imu_excitation, ours.min_imu_excitation);
+  EXPECT_EQ(o.failure.min_tracked_features, ours.failure.min_tracked_features);
+  EXPECT_EQ(o.failure.max_rotation_deg, ours.failure.max_rotation_deg);
+}
+
+TEST(AlgorithmChoices, WithoutTheKeysTheEstimatorRunsOurAlgorithm) {
+  expectOurs(optionsOf("none", "max_cnt: 150\n"));
+  expectOurs(optionsOf("improved", "algorithm: improved\n"));
+  EXPECT_EQ(vins::readAlgorithm(vins::ConfigReader(writeConfig("absent", "td: 0\n"))),
+            vins::Algorithm::kImproved);
+}
+
+TEST(AlgorithmChoices, OriginalTurnsEveryDeviationBack) {
+  const est::EstimatorOptions o = optionsOf("original", "algorithm: original\n");
+  EXPECT_EQ(o.window_solver, est::WindowSolverKind::kCeres);
+  EXPECT_EQ(o.visual_loss, est::VisualLoss::kCauchy);
+  EXPECT_FALSE(o.frame_consistency.enabled);
+  EXPECT_EQ(o.max_init_imu_chi2, 0.0);
+  EXPECT_EQ(o.max_init_visual_outlier_fraction, 0.0);
+  EXPECT_EQ(o.max_init_gyro_bias, 0.0);
+  EXPECT_EQ(o.min_imu_excitation, 0.0);
+  EXPECT_EQ(o.failure.min_tracked_features, 0);
+  EXPECT_TRUE(std::isinf(o.failure.max_rotation_deg));
+  // The original's failure thresholds that it does check stay.
+  const est::EstimatorOptions ours;
+  EXPECT_EQ(o.failure.max_acc_bias, ours.failure.max_acc_bias);
+  EXPECT_EQ(o.failure.max_translation_m, ours.failure.max_translation_m);
+}
+
+TEST(AlgorithmChoices, ASingleKeyOverridesTheSwitch) {
+  const est::EstimatorOptions o =
+      optionsOf("original_own_solver", "algorithm: original\nwindow_solver: own\n");
+  EXPECT_EQ(o.window_solver, est::WindowSolverKind::kOwn);
+  EXPECT_EQ(o.visual_loss, est::VisualLoss::kCauchy);  // the rest stays the original's
+  const est::EstimatorOptions p = optionsOf(
+      "improved_cauchy", "visual_loss: cauchy\nframe_consistency_check: 0\nfailure_checks: original\n");
+  EXPECT_EQ(p.window_solver, est::WindowSolverKind::kOwn);
+  EXPECT_EQ(p.visual_loss, est::VisualLoss::kCauchy);
+  EXPECT_FALSE(p.frame_consistency.enabled);
+  EXPECT_EQ(p.failure.min_tracked_features, 0);
+  EXPECT_GT(p.max_init_imu_chi2, 0.0);
+}
+
+TEST(AlgorithmChoices, AValueOutsideTheChoicesNamesTheKeyAndTheChoices) {
+  try {
+    optionsOf("bad_algorithm", "algorithm: faster\n");
+    FAIL() << "no error";
+  } catch (const vins::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'algorithm'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("improved, original"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(optionsOf("bad_solver", "window_solver: sparse\n"), vins::ConfigError);
+  EXPECT_THROW(optionsOf("bad_flag", "init_extra_checks: 2\n"), vins::ConfigError);
+}
+
+TEST(AlgorithmChoices, PrintNamesEveryChoice) {
+  std::ostringstream os;
+  est::printChoices(optionsOf("print", "algorithm: original\n"), os);
+  for (const char* line : {"window_solver            ceres", "visual_loss              cauchy",
+                           "frame_consistency_check  0", "init_extra_checks        0",
+                           "imu_excitation_check     0", "failure_checks           original"}) {
+    EXPECT_NE(os.str().find(line), std::string::npos) << line << "\n" << os.str();
+  }
+}
+
+}  // namespace
