@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <opencv2/core/persistence.hpp>
 #include <opencv2/features2d.hpp>
 #include <random>
 #include <stdexcept>
@@ -53,19 +56,120 @@ const std::array<BriefTest, kBriefBits>& briefPattern() {
   return pattern;
 }
 
-uint64_t briefPatternChecksum() {
+uint64_t briefPatternChecksum(const std::array<BriefTest, kBriefBits>& tests) {
   uint64_t h = 14695981039346656037ull;  // FNV-1a 64 offset basis
   auto mix = [&h](int8_t v) {
     h ^= static_cast<uint8_t>(v);
     h *= 1099511628211ull;  // FNV prime
   };
-  for (const BriefTest& t : briefPattern()) {
+  for (const BriefTest& t : tests) {
     mix(t.ax);
     mix(t.ay);
     mix(t.bx);
     mix(t.by);
   }
   return h;
+}
+
+uint64_t briefPatternChecksum() {
+  static const uint64_t checksum = briefPatternChecksum(briefPattern());
+  return checksum;
+}
+
+int BriefPattern::maxOffsetPx() const {
+  int m = 0;
+  for (const BriefTest& t : tests) {
+    m = std::max({m, std::abs(int{t.ax}), std::abs(int{t.ay}), std::abs(int{t.bx}),
+                  std::abs(int{t.by})});
+  }
+  return m;
+}
+
+BriefPattern BriefPattern::builtIn() {
+  BriefPattern p;
+  p.tests = briefPattern();
+  p.floor_keypoint = false;
+  p.source = "built-in";
+  return p;
+}
+
+namespace {
+
+constexpr const char* kPatternKeys[4] = {"x1", "y1", "x2", "y2"};
+
+}  // namespace
+
+BriefPattern loadBriefPattern(const std::string& path) {
+  const std::string where = "BRIEF pattern file " + path + ": ";
+  if (!std::ifstream(path).good()) throw BriefPatternError(where + "cannot be opened");
+  std::array<std::vector<int>, 4> values;
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ);
+    if (!fs.isOpened()) throw BriefPatternError(where + "not an OpenCV YAML/XML file");
+    for (int k = 0; k < 4; ++k) {
+      const cv::FileNode node = fs[kPatternKeys[k]];
+      if (node.empty() || node.isNone()) {
+        throw BriefPatternError(where + "no key '" + kPatternKeys[k] + "'");
+      }
+      if (!node.isSeq()) {
+        throw BriefPatternError(where + "'" + kPatternKeys[k] + "' is not a sequence");
+      }
+      if (node.size() != static_cast<size_t>(kBriefBits)) {
+        throw BriefPatternError(where + "'" + kPatternKeys[k] + "' has " +
+                                std::to_string(node.size()) + " values, expected " +
+                                std::to_string(kBriefBits));
+      }
+      for (size_t i = 0; i < node.size(); ++i) {
+        const cv::FileNode v = node[static_cast<int>(i)];
+        if (!v.isInt()) {
+          throw BriefPatternError(where + "'" + kPatternKeys[k] + "'[" + std::to_string(i) +
+                                  "] is not an integer");
+        }
+        values[static_cast<size_t>(k)].push_back(static_cast<int>(v));
+      }
+    }
+  } catch (const cv::Exception& e) {
+    throw BriefPatternError(where + "cannot be parsed (" + e.msg + ")");
+  }
+  BriefPattern p;
+  p.floor_keypoint = true;
+  p.source = path;
+  for (size_t i = 0; i < static_cast<size_t>(kBriefBits); ++i) {
+    int v[4];
+    for (size_t k = 0; k < 4; ++k) {
+      v[k] = values[k][i];
+      if (v[k] < -127 || v[k] > 127) {
+        throw BriefPatternError(where + "'" + kPatternKeys[k] + "'[" + std::to_string(i) +
+                                "] = " + std::to_string(v[k]) + " is beyond +-127 px");
+      }
+    }
+    if (v[0] == v[2] && v[1] == v[3]) {
+      throw BriefPatternError(where + "test " + std::to_string(i) +
+                              " compares a pixel with itself");
+    }
+    p.tests[i] = BriefTest{static_cast<int8_t>(v[0]), static_cast<int8_t>(v[1]),
+                           static_cast<int8_t>(v[2]), static_cast<int8_t>(v[3])};
+  }
+  return p;
+}
+
+void saveBriefPattern(const BriefPattern& pattern, const std::string& path) {
+  std::array<std::vector<int>, 4> values;
+  for (const BriefTest& t : pattern.tests) {
+    values[0].push_back(t.ax);
+    values[1].push_back(t.ay);
+    values[2].push_back(t.bx);
+    values[3].push_back(t.by);
+  }
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+    if (!fs.isOpened()) {
+      throw BriefPatternError("BRIEF pattern file " + path + ": cannot be written");
+    }
+    for (size_t k = 0; k < 4; ++k) fs << kPatternKeys[k] << values[k];
+  } catch (const cv::Exception& e) {
+    throw BriefPatternError("BRIEF pattern file " + path + ": cannot be written (" + e.msg + ")");
+  }
 }
 
 namespace {
@@ -84,7 +188,13 @@ const BriefParams& checked(const BriefParams& params) {
 
 BriefExtractor::BriefExtractor(const BriefParams& params)
     : params_(checked(params)),
-      smoother_(params_.smoothing_kernel_px, params_.smoothing_sigma_px) {}
+      smoother_(params_.smoothing_kernel_px, params_.smoothing_sigma_px),
+      border_px_(params_.pattern ? std::max(1, params_.pattern->maxOffsetPx())
+                                 : kBriefMaxOffsetPx) {}
+
+uint64_t BriefExtractor::patternChecksum() const {
+  return params_.pattern ? params_.pattern->checksum() : briefPatternChecksum();
+}
 
 cv::Mat BriefExtractor::smooth(const cv::Mat& image) const {
   if (image.empty() || image.type() != CV_8UC1) {
@@ -102,14 +212,34 @@ bool BriefExtractor::inBounds(const cv::Point2f& px, int width, int height) {
 
 namespace {
 
+/// The pixel a keypoint is described at: nearest, or the original's floor (see BriefPattern).
+cv::Point keypointPixel(const cv::Point2f& px, bool floor_keypoint) {
+  if (floor_keypoint) {
+    return {static_cast<int>(std::floor(px.x)), static_cast<int>(std::floor(px.y))};
+  }
+  return {static_cast<int>(std::lround(px.x)), static_cast<int>(std::lround(px.y))};
+}
+
+}  // namespace
+
+bool BriefExtractor::fits(const cv::Point2f& px, int width, int height) const {
+  if (!std::isfinite(px.x) || !std::isfinite(px.y)) return false;
+  if (std::abs(px.x) > 1e8f || std::abs(px.y) > 1e8f) return false;
+  const bool floor_keypoint = params_.pattern && params_.pattern->floor_keypoint;
+  const cv::Point p = keypointPixel(px, floor_keypoint);
+  return p.x >= border_px_ && p.y >= border_px_ && p.x < width - border_px_ &&
+         p.y < height - border_px_;
+}
+
+namespace {
+
 /// The pattern's two pixels per test as offsets from the centre in a row step of @p step bytes.
 struct PatternOffsets {
   std::array<std::ptrdiff_t, kBriefBits> a;
   std::array<std::ptrdiff_t, kBriefBits> b;
 };
 
-PatternOffsets patternOffsets(std::size_t step) {
-  const auto& pattern = briefPattern();
+PatternOffsets patternOffsets(const std::array<BriefTest, kBriefBits>& pattern, std::size_t step) {
   const auto row = static_cast<std::ptrdiff_t>(step);
   PatternOffsets o;
   for (int i = 0; i < kBriefBits; ++i) {
@@ -136,18 +266,20 @@ BriefDescriptor describeAt(const uint8_t* centre, const PatternOffsets& o) {
   return d;
 }
 
-const uint8_t* centreOf(const cv::Mat& smoothed, const cv::Point2f& px) {
-  const int x = static_cast<int>(std::lround(px.x));
-  const int y = static_cast<int>(std::lround(px.y));
-  return smoothed.ptr<uint8_t>(y) + x;
+const uint8_t* centreOf(const cv::Mat& smoothed, const cv::Point2f& px, bool floor_keypoint) {
+  const cv::Point p = keypointPixel(px, floor_keypoint);
+  return smoothed.ptr<uint8_t>(p.y) + p.x;
 }
 
 }  // namespace
 
 bool BriefExtractor::describe(const cv::Mat& smoothed, const cv::Point2f& px,
                               BriefDescriptor* out) const {
-  if (!inBounds(px, smoothed.cols, smoothed.rows)) return false;
-  *out = describeAt(centreOf(smoothed, px), patternOffsets(smoothed.step[0]));
+  if (!fits(px, smoothed.cols, smoothed.rows)) return false;
+  const bool floor_keypoint = params_.pattern && params_.pattern->floor_keypoint;
+  const auto& tests = params_.pattern ? params_.pattern->tests : briefPattern();
+  *out =
+      describeAt(centreOf(smoothed, px, floor_keypoint), patternOffsets(tests, smoothed.step[0]));
   return true;
 }
 
@@ -156,11 +288,13 @@ std::size_t BriefExtractor::describeAll(const cv::Mat& smoothed, const std::vect
                                         std::vector<uint8_t>* described) const {
   out->assign(px.size(), BriefDescriptor{0, 0, 0, 0});
   described->assign(px.size(), 0);
-  const PatternOffsets offsets = patternOffsets(smoothed.step[0]);
+  const bool floor_keypoint = params_.pattern && params_.pattern->floor_keypoint;
+  const PatternOffsets offsets =
+      patternOffsets(params_.pattern ? params_.pattern->tests : briefPattern(), smoothed.step[0]);
   std::size_t n = 0;
   for (std::size_t i = 0; i < px.size(); ++i) {
-    if (!inBounds(px[i], smoothed.cols, smoothed.rows)) continue;
-    (*out)[i] = describeAt(centreOf(smoothed, px[i]), offsets);
+    if (!fits(px[i], smoothed.cols, smoothed.rows)) continue;
+    (*out)[i] = describeAt(centreOf(smoothed, px[i], floor_keypoint), offsets);
     (*described)[i] = 1;
     ++n;
   }
@@ -168,7 +302,7 @@ std::size_t BriefExtractor::describeAll(const cv::Mat& smoothed, const std::vect
 }
 
 std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParams& params,
-                                           FastThresholdHint* hint) {
+                                           FastThresholdHint* hint, int border_px) {
   if (image.empty() || image.type() != CV_8UC1) {
     throw std::invalid_argument("detectFastCorners: expected a non-empty CV_8UC1 image");
   }
@@ -177,7 +311,12 @@ std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParam
     cv::FAST(image, keypoints, threshold, /*nonmaxSuppression=*/true);
     keypoints.erase(std::remove_if(keypoints.begin(), keypoints.end(),
                                    [&](const cv::KeyPoint& k) {
-                                     return !BriefExtractor::inBounds(k.pt, image.cols, image.rows);
+                                     // FAST corners are whole pixels: nearest = floor
+                                     const int x = static_cast<int>(std::lround(k.pt.x));
+                                     const int y = static_cast<int>(std::lround(k.pt.y));
+                                     return x < border_px || y < border_px ||
+                                            x >= image.cols - border_px ||
+                                            y >= image.rows - border_px;
                                    }),
                     keypoints.end());
     return keypoints;

@@ -45,7 +45,8 @@ KeyframeFeatures extractKeyframeFeatures(const cv::Mat& image,
     f.window_descriptors.push_back(descriptors[i]);
   }
   // FAST runs on the raw image (as the original); only the tests see the smoothed one.
-  const std::vector<cv::Point2f> corners = detectFastCorners(image, params.fast, fast_hint);
+  const std::vector<cv::Point2f> corners =
+      detectFastCorners(image, params.fast, fast_hint, extractor.borderPx());
   f.fast_px.reserve(corners.size());
   f.fast_descriptors.reserve(corners.size());
   extractor.describeAll(smoothed, corners, &descriptors, &described);

@@ -209,7 +209,7 @@ TEST(Brief, FastKeepsTheStrongestInBounds) {
   for (const cv::Point2f& p : all) EXPECT_TRUE(BriefExtractor::inBounds(p, img.cols, img.rows));
   EXPECT_EQ(detectFastCorners(img), best);  // deterministic
   EXPECT_THROW(detectFastCorners(cv::Mat()), std::invalid_argument);
-  EXPECT_THROW(BriefExtractor(BriefParams{2.0, 8}), std::invalid_argument);
+  EXPECT_THROW(BriefExtractor(BriefParams{2.0, 8, nullptr}), std::invalid_argument);
 }
 
 TEST(Brief, FastThresholdHintChangesNothingButTheSearch) {

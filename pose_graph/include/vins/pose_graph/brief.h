@@ -20,7 +20,10 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <opencv2/core.hpp>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "vins/pose_graph/gaussian_smoothing.h"
@@ -65,11 +68,51 @@ struct BriefTest {
 const std::array<BriefTest, kBriefBits>& briefPattern();
 /// @brief FNV-1a (64 bit) of the pattern bytes ax, ay, bx, by of test 0, 1, ... 255.
 uint64_t briefPatternChecksum();
+/// @brief The same checksum of any table of tests.
+uint64_t briefPatternChecksum(const std::array<BriefTest, kBriefBits>& tests);
 
-/// @brief Smoothing applied before the tests.
+/// @brief A pattern file that cannot be read or does not hold 256 valid tests.
+class BriefPatternError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// @brief A table of tests other than the built-in one, with the way the original samples it.
+///
+/// The original computes its descriptors with the test pairs of its `brief_pattern.yml` (an
+/// OpenCV FileStorage YAML file with four integer sequences `x1`, `y1`, `x2`, `y2` of 256 values:
+/// test i compares the smoothed grey at (x1[i], y1[i]) with the one at (x2[i], y2[i]) around the
+/// keypoint, bit i set when the first is darker, the convention of BriefTest), and takes the test
+/// pixel as the integer part of keypoint + offset: for a keypoint in the image and an integer
+/// offset that is the pixel floor(keypoint) + offset (ours: the nearest pixel). A vocabulary's
+/// words only mean something for descriptors made with the pattern it was trained with.
+struct BriefPattern {
+  std::array<BriefTest, kBriefBits> tests{};
+  /// True: the keypoint's pixel is floor(x), floor(y) (the original's sampling); false: nearest.
+  bool floor_keypoint = false;
+  std::string source;  ///< the file read, or "built-in"
+
+  /// @brief Largest |offset| of any test [px]: points closer than this to the border are dropped.
+  int maxOffsetPx() const;
+  uint64_t checksum() const { return briefPatternChecksum(tests); }
+  /// @brief The built-in pattern (briefPattern()), nearest-pixel sampling.
+  static BriefPattern builtIn();
+};
+
+/// @brief Reads the original's `brief_pattern.yml` (see BriefPattern). Throws BriefPatternError
+/// naming the file and the problem: missing or unreadable, not YAML, a key missing or not a
+/// sequence of 256 integers, an offset beyond +-127 px, a test comparing a pixel with itself.
+BriefPattern loadBriefPattern(const std::string& path);
+/// @brief Writes @p pattern in that format (x1, y1, x2, y2 as integer sequences); throws
+/// BriefPatternError when the file cannot be written.
+void saveBriefPattern(const BriefPattern& pattern, const std::string& path);
+
+/// @brief Smoothing applied before the tests, and the tests.
 struct BriefParams {
   double smoothing_sigma_px = 2.0;  ///< Gaussian sigma [px]
   int smoothing_kernel_px = 9;      ///< odd kernel side [px]
+  /// The tests (null: the built-in pattern). LoopClosure sets it to its vocabulary's pattern.
+  std::shared_ptr<const BriefPattern> pattern;
 };
 
 /// @brief Computes BRIEF descriptors on a smoothed mono8 image.
@@ -80,11 +123,18 @@ class BriefExtractor {
 
   /// @brief The smoothed copy of @p image (CV_8UC1, non-empty; throws std::invalid_argument else).
   cv::Mat smooth(const cv::Mat& image) const;
-  /// @brief True when every test around the nearest pixel of @p px lies in a @p width x @p height
-  /// image.
+  /// @brief True when every test of the built-in pattern around the nearest pixel of @p px lies
+  /// in a @p width x @p height image.
   static bool inBounds(const cv::Point2f& px, int width, int height);
+  /// @brief The same for this extractor's pattern and sampling.
+  bool fits(const cv::Point2f& px, int width, int height) const;
+  /// @brief Smallest distance of a kept point's pixel from the border [px] (the pattern's largest
+  /// offset).
+  int borderPx() const { return border_px_; }
+  /// @brief Checksum of the tests in use (briefPatternChecksum() of the built-in ones by default).
+  uint64_t patternChecksum() const;
   /// @brief Describes @p px on the smoothed image; false (and @p out untouched) when the point is
-  /// out of bounds (see inBounds()).
+  /// out of bounds (see fits()).
   bool describe(const cv::Mat& smoothed, const cv::Point2f& px, BriefDescriptor* out) const;
   /// @brief describe() for every point of @p px: (*out)[i] is its descriptor when
   /// (*described)[i] is 1 (0: out of bounds, descriptor all zero). Returns how many were
@@ -97,6 +147,7 @@ class BriefExtractor {
  private:
   BriefParams params_;
   GaussianSmoother smoother_;  ///< cv::GaussianBlur's bytes (gaussian_smoothing.h)
+  int border_px_ = kBriefMaxOffsetPx;
 };
 
 /// @brief FAST corner detection (cv::FAST, non-maximum suppression) as the pose graph uses it.
@@ -123,11 +174,13 @@ struct FastThresholdHint {
   int reruns = 0;                 ///< of those, the ones that had to run again at the threshold
 };
 
-/// @brief FAST corners of @p image (CV_8UC1) at least kBriefMaxOffsetPx from the border, the
+/// @brief FAST corners of @p image (CV_8UC1) at least @p border_px (default kBriefMaxOffsetPx,
+/// the built-in pattern's reach; BriefExtractor::borderPx() for another) from the border, the
 /// strongest @p params.max_corners of them; order: response descending, then row, then column
 /// (deterministic). @p hint (optional, updated) makes consecutive calls faster and leaves the
 /// result unchanged (see FastThresholdHint).
 std::vector<cv::Point2f> detectFastCorners(const cv::Mat& image, const FastParams& params = {},
-                                           FastThresholdHint* hint = nullptr);
+                                           FastThresholdHint* hint = nullptr,
+                                           int border_px = kBriefMaxOffsetPx);
 
 }  // namespace vins::pose_graph
