@@ -5,6 +5,7 @@ add_library(vins_pose_graph
   src/gaussian_smoothing.cpp
   src/keyframe_features.cpp
   src/vocabulary.cpp
+  src/original_vocabulary.cpp
   src/keyframe_database.cpp
   src/loop_detector.cpp
   src/pose_graph.cpp

@@ -186,7 +186,8 @@ void VocabularyParams::validate() const {
 }
 
 Vocabulary Vocabulary::train(const std::vector<std::vector<BriefDescriptor>>& images,
-                             const VocabularyParams& params) {
+                             const VocabularyParams& params,
+                             std::shared_ptr<const BriefPattern> pattern) {
   params.validate();
   std::vector<BriefDescriptor> all;
   for (const auto& img : images) all.insert(all.end(), img.begin(), img.end());
@@ -196,6 +197,7 @@ Vocabulary Vocabulary::train(const std::vector<std::vector<BriefDescriptor>>& im
   voc.k_ = params.k;
   voc.levels_ = params.levels;
   voc.num_training_images_ = static_cast<uint32_t>(images.size());
+  voc.pattern_ = std::move(pattern);
   voc.nodes_.emplace_back();  // root
   std::vector<uint32_t> members(all.size());
   for (size_t i = 0; i < all.size(); ++i) members[i] = static_cast<uint32_t>(i);
@@ -278,7 +280,7 @@ void Vocabulary::save(const std::string& path) const {
   putU32(&buf, static_cast<uint32_t>(k_));
   putU32(&buf, static_cast<uint32_t>(levels_));
   putU32(&buf, kBriefBits);
-  putU64(&buf, briefPatternChecksum());
+  putU64(&buf, patternChecksum());
   putU32(&buf, static_cast<uint32_t>(nodes_.size()));
   putU32(&buf, num_training_images_);
   for (const Node& n : nodes_) {
@@ -295,7 +297,11 @@ void Vocabulary::save(const std::string& path) const {
   if (!out) throw VocabularyError("Vocabulary::save: write failed for " + path);
 }
 
-Vocabulary Vocabulary::load(const std::string& path) {
+uint64_t Vocabulary::patternChecksum() const {
+  return pattern_ ? pattern_->checksum() : briefPatternChecksum();
+}
+
+Vocabulary Vocabulary::load(const std::string& path, std::shared_ptr<const BriefPattern> pattern) {
   const std::string where = "vocabulary file " + path + ": ";
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw VocabularyError(where + "cannot be opened (missing or unreadable)");
@@ -306,14 +312,27 @@ Vocabulary Vocabulary::load(const std::string& path) {
   if (size > 0 && !in.read(reinterpret_cast<char*>(buf.data()), size)) {
     throw VocabularyError(where + "read failed");
   }
+  const uint64_t expected_pattern = pattern ? pattern->checksum() : briefPatternChecksum();
+  if (buf.size() < sizeof(kMagic) || std::memcmp(buf.data(), kMagic, sizeof(kMagic)) != 0) {
+    static constexpr char kYaml[] = "%YAML";
+    if (buf.size() >= 5 && std::memcmp(buf.data(), kYaml, 5) == 0) {
+      throw VocabularyError(where +
+                            "a DBoW2 YAML vocabulary: not read (use the binary .bin vocabulary, "
+                            "or retrain with vins_train_vocabulary)");
+    }
+    Vocabulary voc = fromOriginalBytes(buf, where);  // throws when it is not one either
+    if (!pattern) {
+      throw VocabularyError(
+          where +
+          "is the original VINS-Mono's vocabulary: its words are made with the original's BRIEF "
+          "test pattern; name that pattern file (brief_pattern_file: .../brief_pattern.yml)");
+    }
+    voc.pattern_ = std::move(pattern);
+    return voc;
+  }
   if (buf.size() < kHeaderBytes + 8) {
     throw VocabularyError(where + "too short (" + std::to_string(buf.size()) +
                           " bytes) to be a vocabulary");
-  }
-  if (std::memcmp(buf.data(), kMagic, sizeof(kMagic)) != 0) {
-    throw VocabularyError(where +
-                          "not a vins vocabulary (bad magic; DBoW2 text/yml vocabularies "
-                          "must be converted by retraining with vins_train_vocabulary)");
   }
   const uint32_t version = getU32(&buf[8]);
   if (version != kVersion) {
@@ -329,8 +348,9 @@ Vocabulary Vocabulary::load(const std::string& path) {
   if (bits != static_cast<uint32_t>(kBriefBits)) {
     throw VocabularyError(where + std::to_string(bits) + "-bit descriptors, expected 256");
   }
-  if (getU64(&buf[24]) != briefPatternChecksum()) {
-    throw VocabularyError(where + "trained with a different BRIEF test pattern");
+  if (getU64(&buf[24]) != expected_pattern) {
+    throw VocabularyError(where + "trained with a different BRIEF test pattern than " +
+                          (pattern ? pattern->source : std::string("the built-in one")));
   }
   const uint64_t n = getU32(&buf[32]);
   const uint64_t expected = kHeaderBytes + kNodeBytes * n + 8;
@@ -356,6 +376,7 @@ Vocabulary Vocabulary::load(const std::string& path) {
   }
   const std::string problem = voc.link();
   if (!problem.empty()) throw VocabularyError(where + "invalid tree: " + problem);
+  voc.pattern_ = std::move(pattern);
   return voc;
 }
 
@@ -466,7 +487,8 @@ double Vocabulary::score(const BowVector& a, const BowVector& b) {
 
 bool Vocabulary::operator==(const Vocabulary& other) const {
   if (k_ != other.k_ || levels_ != other.levels_ ||
-      num_training_images_ != other.num_training_images_ || nodes_.size() != other.nodes_.size()) {
+      num_training_images_ != other.num_training_images_ || nodes_.size() != other.nodes_.size() ||
+      patternChecksum() != other.patternChecksum()) {
     return false;
   }
   for (size_t i = 0; i < nodes_.size(); ++i) {

@@ -41,9 +41,16 @@
 ///   40 + 40 n uint64   FNV-1a 64 of every preceding byte
 /// load() checks the magic, the version, the size, the checksum, the BRIEF pattern and the tree
 /// structure, and throws VocabularyError naming the file and the problem.
+///
+/// load() also reads the original VINS-Mono's binary vocabulary (`brief_k10L6.bin`), told apart
+/// by its first bytes (that format has no magic; layout and checks in original_vocabulary.cpp and
+/// docs/original_files.md). Its words are made of descriptors computed with the original's test
+/// pattern (`brief_pattern.yml`, loadBriefPattern()), which must then be passed to load(): the
+/// vocabulary carries it, and LoopClosure describes keyframes with the pattern of its vocabulary.
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -67,6 +74,12 @@ using FeatureVector = std::vector<std::pair<NodeId, std::vector<uint32_t>>>;
 class VocabularyError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+/// @brief The file format a vocabulary was read from.
+enum class VocabularyFormat {
+  kVins,      ///< ours (magic VINSVOC), see the file comment
+  kOriginal,  ///< the original VINS-Mono's binary vocabulary (brief_k10L6.bin)
 };
 
 /// @brief Training settings.
@@ -97,14 +110,24 @@ class Vocabulary {
   Vocabulary() = default;
 
   /// @brief Trains on @p images (the descriptors of each training image; images without
-  /// descriptors count in N). Deterministic for given inputs and params. Throws
-  /// std::invalid_argument on invalid params or when there is no descriptor at all.
+  /// descriptors count in N), made with @p pattern (null: the built-in one). Deterministic for
+  /// given inputs and params. Throws std::invalid_argument on invalid params or when there is no
+  /// descriptor at all.
   static Vocabulary train(const std::vector<std::vector<BriefDescriptor>>& images,
-                          const VocabularyParams& params);
-  /// @brief Reads a file written by save(); throws VocabularyError (see the file comment).
-  static Vocabulary load(const std::string& path);
+                          const VocabularyParams& params,
+                          std::shared_ptr<const BriefPattern> pattern = nullptr);
+  /// @brief Reads a file written by save() or the original's binary vocabulary (told apart by the
+  /// first bytes). @p pattern: the BRIEF tests the descriptors will be computed with (null: the
+  /// built-in ones); a vins file must have been trained with them, an original one needs the
+  /// original's pattern here (it cannot be checked: that format does not record it; null is
+  /// refused). Throws VocabularyError naming the file and the problem; never aborts.
+  static Vocabulary load(const std::string& path,
+                         std::shared_ptr<const BriefPattern> pattern = nullptr);
   /// @brief Writes the file format above; throws VocabularyError when the file cannot be written.
   void save(const std::string& path) const;
+  /// @brief Writes the original's binary format (original_vocabulary.cpp): the same tree, word ids
+  /// in node order, weights as float64. Throws VocabularyError when the file cannot be written.
+  void saveOriginal(const std::string& path) const;
 
   bool empty() const { return nodes_.empty(); }
   int branching() const { return k_; }
@@ -112,6 +135,11 @@ class Vocabulary {
   size_t numNodes() const { return nodes_.size(); }
   size_t numWords() const { return word_nodes_.size(); }
   uint32_t numTrainingImages() const { return num_training_images_; }
+  VocabularyFormat format() const { return format_; }
+  /// @brief The BRIEF tests the words were made with (null: the built-in ones).
+  const std::shared_ptr<const BriefPattern>& pattern() const { return pattern_; }
+  /// @brief briefPatternChecksum() of those tests.
+  uint64_t patternChecksum() const;
   const std::vector<Node>& nodes() const { return nodes_; }
   /// @brief The leaf node of @p word.
   NodeId wordNode(WordId word) const { return word_nodes_.at(word); }
@@ -129,7 +157,7 @@ class Vocabulary {
   /// @brief L1 score in [0, 1] of two bags of words (see the file comment).
   static double score(const BowVector& a, const BowVector& b);
 
-  /// @brief Same tree (structure, centres, weights bit for bit) and parameters.
+  /// @brief Same tree (structure, centres, weights bit for bit), parameters and pattern.
   bool operator==(const Vocabulary& other) const;
   bool operator!=(const Vocabulary& other) const { return !(*this == other); }
 
@@ -137,12 +165,17 @@ class Vocabulary {
   /// Sets first_child / num_children / depth / word from the parents and checks the structure;
   /// returns an empty string or the problem.
   std::string link();
+  /// The original's format (original_vocabulary.cpp); @p bytes is the whole file.
+  static Vocabulary fromOriginalBytes(const std::vector<unsigned char>& bytes,
+                                      const std::string& where);
 
   int k_ = 0;
   int levels_ = 0;
   uint32_t num_training_images_ = 0;
   std::vector<Node> nodes_;
   std::vector<NodeId> word_nodes_;
+  std::shared_ptr<const BriefPattern> pattern_;  ///< null: built-in
+  VocabularyFormat format_ = VocabularyFormat::kVins;
 };
 
 }  // namespace vins::pose_graph
