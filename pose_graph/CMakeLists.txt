@@ -10,6 +10,7 @@ add_library(vins_pose_graph
   src/loop_detector.cpp
   src/pose_graph.cpp
   src/map_io.cpp
+  src/original_map.cpp
   src/loop_closure.cpp
 )
 target_include_directories(vins_pose_graph PUBLIC

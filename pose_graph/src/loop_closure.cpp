@@ -56,6 +56,8 @@ LoopClosure::LoopClosure(std::shared_ptr<const Vocabulary> vocabulary,
     if (!vocabulary_ || vocabulary_->empty()) {
       throw std::invalid_argument("LoopClosure: loop closure needs a vocabulary");
     }
+    // Keyframes are described with the tests the vocabulary's words were made with.
+    params_.detector.features.brief.pattern = vocabulary_->pattern();
     if (!camera) throw std::invalid_argument("LoopClosure: loop closure needs a camera");
     detector_ =
         std::make_unique<LoopDetector>(vocabulary_, std::move(camera), T_b_c, params_.detector);
@@ -285,13 +287,26 @@ std::vector<MapKeyframe> LoopClosure::mapKeyframes() const {
   return out;
 }
 
-void LoopClosure::save(const std::string& folder) const { saveMap(folder, mapKeyframes()); }
+uint64_t LoopClosure::patternChecksum() const {
+  return vocabulary_ ? vocabulary_->patternChecksum() : briefPatternChecksum();
+}
+
+void LoopClosure::save(const std::string& folder) const {
+  saveMap(folder, mapKeyframes(), patternChecksum());
+}
 
 size_t LoopClosure::load(const std::string& folder) {
   if (graph_.size() != 0) {
     throw std::logic_error("LoopClosure::load: the graph already holds keyframes");
   }
-  std::vector<MapKeyframe> map = loadMap(folder);
+  if (detector_ && detectMapFormat(folder) == MapFormat::kOriginal &&
+      patternChecksum() == briefPatternChecksum()) {
+    throw MapIoError(folder +
+                     ": a map saved by the original VINS-Mono: its descriptors are made with the "
+                     "original's BRIEF pattern, which the built-in vocabulary does not know; use "
+                     "the original's vocabulary and pattern (vocabulary_file, brief_pattern_file)");
+  }
+  std::vector<MapKeyframe> map = loadMap(folder, patternChecksum());
   for (MapKeyframe& m : map) {
     m.pose.sequence = 0;
     graph_.addLoadedKeyframe(m.pose);

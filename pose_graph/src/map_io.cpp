@@ -1,5 +1,6 @@
 #include "vins/pose_graph/map_io.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -227,20 +228,36 @@ std::string mapFeaturesPath(const std::string& folder) {
   return (fs::path(folder) / "keyframes.bin").string();
 }
 
-bool mapExists(const std::string& folder) {
+MapFormat detectMapFormat(const std::string& folder) {
   std::error_code ec;
-  return fs::is_regular_file(mapIndexPath(folder), ec) &&
-         fs::is_regular_file(mapFeaturesPath(folder), ec);
+  if (!fs::is_regular_file(mapIndexPath(folder), ec)) return MapFormat::kNone;
+  // The original's lines start with the keyframe index (" %d ..."); ours with a '#' line.
+  std::ifstream in(mapIndexPath(folder));
+  std::string line;
+  std::getline(in, line);
+  const size_t first = line.find_first_not_of(" \t");
+  if (first != std::string::npos) {
+    const char c = line[first];
+    const char next = first + 1 < line.size() ? line[first + 1] : '\0';
+    if (std::isdigit(static_cast<unsigned char>(c)) ||
+        (c == '-' && std::isdigit(static_cast<unsigned char>(next)))) {
+      return MapFormat::kOriginal;
+    }
+  }
+  return fs::is_regular_file(mapFeaturesPath(folder), ec) ? MapFormat::kVins : MapFormat::kNone;
 }
 
-void saveMap(const std::string& folder, const std::vector<MapKeyframe>& keyframes) {
+bool mapExists(const std::string& folder) { return detectMapFormat(folder) != MapFormat::kNone; }
+
+void saveMap(const std::string& folder, const std::vector<MapKeyframe>& keyframes,
+             uint64_t pattern_checksum) {
   std::error_code ec;
   fs::create_directories(folder, ec);
   if (ec) throw MapIoError(folder + ": cannot be created (" + ec.message() + ")");
 
   std::string bin(kMagic, sizeof(kMagic));
   putU32(&bin, kMapFormatVersion);
-  putU64(&bin, briefPatternChecksum());
+  putU64(&bin, pattern_checksum);
   putU32(&bin, static_cast<uint32_t>(keyframes.size()));
   std::ostringstream txt;
   txt << "# vins pose graph " << kMapFormatVersion << ' ' << keyframes.size() << "\n"
@@ -298,7 +315,8 @@ void saveMap(const std::string& folder, const std::vector<MapKeyframe>& keyframe
   writeFileAtomically(mapIndexPath(folder), txt.str());
 }
 
-std::vector<MapKeyframe> loadMap(const std::string& folder) {
+std::vector<MapKeyframe> loadMap(const std::string& folder, uint64_t pattern_checksum) {
+  if (detectMapFormat(folder) == MapFormat::kOriginal) return loadOriginalMap(folder);
   const std::string txt_path = mapIndexPath(folder);
   const std::string bin_path = mapFeaturesPath(folder);
   std::error_code ec;
@@ -401,7 +419,7 @@ std::vector<MapKeyframe> loadMap(const std::string& folder) {
   if (stored_sum != fnv1a(data.data(), data.size() - 8)) {
     throw MapIoError(bin_path + ": checksum mismatch (corrupt or truncated file)");
   }
-  if (r.u64() != briefPatternChecksum()) {
+  if (r.u64() != pattern_checksum) {
     throw MapIoError(bin_path + ": descriptors made with another BRIEF pattern");
   }
   const uint32_t n = r.u32();

@@ -159,14 +159,21 @@ class LoopClosure {
   /// Returns true when it rewrote the file. Throws std::runtime_error when it cannot write.
   bool updateResultCsv(const std::string& path);
 
-  /// @brief Saves the graph and the keyframes' features (saveMap()).
+  /// @brief Saves the graph and the keyframes' features (saveMap(), stamped with
+  /// patternChecksum()).
   void save(const std::string& folder) const;
+  /// @brief briefPatternChecksum() of the tests keyframes are described with: the vocabulary's
+  /// (the built-in ones without a vocabulary). Pass it to saveMap() when saving mapKeyframes().
+  uint64_t patternChecksum() const;
   /// @brief The map to save (what save() writes).
   std::vector<MapKeyframe> mapKeyframes() const;
   /// @brief Loads a saved map as sequence 0 (fixed) into the graph and the database; only before
   /// the first live keyframe. The keyframes saved with points are held (put in the database) and
-  /// those saved without (dropped when saved) are vertices only. Throws MapIoError or
-  /// std::logic_error. Returns the keyframe count.
+  /// those saved without (dropped when saved) are vertices only. A map saved by the original
+  /// (detectMapFormat()) is imported; its descriptors are the original's pattern's, so with loop
+  /// detection on it needs a vocabulary with a pattern other than the built-in one (the original's
+  /// vocabulary and brief_pattern.yml), else MapIoError. Throws MapIoError or std::logic_error.
+  /// Returns the keyframe count.
   size_t load(const std::string& folder);
   /// @brief True when keyframe @p index is held in the loop-detection database (false without
   /// loop detection).

@@ -33,9 +33,15 @@
 /// loadMap() checks both files (magic, version, pattern, checksum, counts, sizes, that the text and
 /// the binary agree, loops to saved keyframes) and throws MapIoError naming the file and the
 /// problem; it never aborts.
+///
+/// A folder holding a map saved by the original VINS-Mono (its `pose_graph.txt` without our first
+/// line, plus `<index>_briefdes.dat` and `<index>_keypoints.txt` per keyframe; formats in
+/// original_map.cpp and docs/original_files.md) is read by loadOriginalMap(); loadMap() and
+/// mapExists() tell the two apart (detectMapFormat()).
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -68,11 +74,38 @@ std::string mapIndexPath(const std::string& folder);     ///< <folder>/pose_grap
 std::string mapFeaturesPath(const std::string& folder);  ///< <folder>/keyframes.bin
 
 /// @brief Writes @p keyframes (increasing index) into @p folder (created when missing), replacing
-/// a map there. Throws MapIoError on a write failure or inconsistent keyframes.
-void saveMap(const std::string& folder, const std::vector<MapKeyframe>& keyframes);
-/// @brief Reads a map written by saveMap(). Throws MapIoError (see the file comment).
-std::vector<MapKeyframe> loadMap(const std::string& folder);
-/// @brief True when both files of a map exist in @p folder.
+/// a map there; @p pattern_checksum: briefPatternChecksum() of the tests the descriptors were made
+/// with (Vocabulary::patternChecksum()). Throws MapIoError on a write failure or inconsistent
+/// keyframes.
+void saveMap(const std::string& folder, const std::vector<MapKeyframe>& keyframes,
+             uint64_t pattern_checksum = briefPatternChecksum());
+/// @brief Reads a map written by saveMap(), whose descriptors must have been made with the tests
+/// of @p pattern_checksum, or one saved by the original (loadOriginalMap(); its pattern is not
+/// recorded, so not checked). Throws MapIoError (see the file comment).
+std::vector<MapKeyframe> loadMap(const std::string& folder,
+                                 uint64_t pattern_checksum = briefPatternChecksum());
+
+/// @brief What a map folder holds.
+enum class MapFormat {
+  kNone,      ///< no map (no pose_graph.txt, or ours without keyframes.bin)
+  kVins,      ///< saveMap()'s
+  kOriginal,  ///< the original VINS-Mono's
+};
+/// @brief Tells by the first line of pose_graph.txt: the original's starts with a keyframe index,
+/// ours is a comment line (and needs keyframes.bin beside it). An empty pose_graph.txt (the
+/// original's with no keyframe) counts as ours, which then reports it as empty.
+MapFormat detectMapFormat(const std::string& folder);
+/// @brief True when @p folder holds a map of either format.
 bool mapExists(const std::string& folder);
+
+/// @brief Reads a map saved by the original VINS-Mono (the file comment of original_map.cpp):
+/// per keyframe its index, stamp, VIO and corrected pose, loop and the keypoints with their
+/// descriptors (as MapKeyframe::features' FAST points; no window points, which the original does
+/// not save); when @p normalized is not null, (*normalized)[i] holds keyframe i's normalized
+/// coordinates from the keypoints file. Sequence 0. A loop's relative yaw is recomputed from its
+/// relative rotation with our yaw (pose_graph.h; the file's ZYX yaw is checked to be finite only).
+/// Throws MapIoError naming the file, the line and the problem; never aborts.
+std::vector<MapKeyframe> loadOriginalMap(
+    const std::string& folder, std::vector<std::vector<cv::Point2f>>* normalized = nullptr);
 
 }  // namespace vins::pose_graph
