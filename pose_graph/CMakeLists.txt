@@ -6,6 +6,7 @@ add_library(vins_pose_graph
   src/keyframe_features.cpp
   src/vocabulary.cpp
   src/original_vocabulary.cpp
+  src/vocabulary_setup.cpp
   src/keyframe_database.cpp
   src/loop_detector.cpp
   src/pose_graph.cpp

@@ -26,6 +26,8 @@ PoseGraphParams PoseGraphParams::fromConfig(const ConfigReader& reader) {
     p.database_min_angle_deg = reader.getDouble("database_min_angle");
   }
   if (reader.has("pose_graph_window")) p.pose_graph_window = reader.getInt("pose_graph_window");
+  if (reader.has("vocabulary_file")) p.vocabulary_file = reader.getPath("vocabulary_file");
+  if (reader.has("brief_pattern_file")) p.brief_pattern_file = reader.getPath("brief_pattern_file");
   validateFromFile(reader, [&] { p.validate(); });
   return p;
 }
@@ -61,7 +63,13 @@ void PoseGraphParams::print(std::ostream& os) const {
      << "  database_min_dis         " << database_min_dis_m << " m\n"
      << "  database_min_angle       " << database_min_angle_deg << " deg\n"
      << "  pose_graph_window        " << pose_graph_window << " keyframes"
-     << (pose_graph_window == 0 ? " (unbounded)" : "") << "\n";
+     << (pose_graph_window == 0 ? " (unbounded)" : "") << "\n"
+     << "  vocabulary_file          "
+     << (vocabulary_file.empty() ? std::string("(shipped)") : vocabulary_file) << "\n"
+     << "  brief_pattern_file       "
+     << (brief_pattern_file.empty() ? std::string("(built-in or beside the vocabulary)")
+                                    : brief_pattern_file)
+     << "\n";
 }
 
 std::string PoseGraphParams::resultLoopPath() const {

@@ -29,6 +29,7 @@
 #include "vins/pose_graph/map_io.h"
 #include "vins/pose_graph/pose_graph_params.h"
 #include "vins/pose_graph/vocabulary.h"
+#include "vins/pose_graph/vocabulary_setup.h"
 #include "vins/runner/dataset.h"
 #include "vins/runner/initialization_json.h"
 
@@ -46,17 +47,6 @@ TimingStat stat(const std::vector<double>& v) {
   t.mean_ms = s.mean;
   t.count = v.size();
   return t;
-}
-
-/// The vocabulary: --vocabulary, else the source tree's, else the installed one.
-std::string vocabularyPath(const RunnerOptions& options) {
-  if (!options.vocabulary_path.empty()) return options.vocabulary_path;
-  for (const char* candidate : {VINS_RUNNER_SOURCE_VOCABULARY, VINS_RUNNER_INSTALLED_VOCABULARY}) {
-    if (fs::exists(candidate)) return candidate;
-  }
-  throw std::runtime_error(std::string("loop_closure is 1 but no vocabulary was found (looked for ") +
-                           VINS_RUNNER_SOURCE_VOCABULARY + " and " +
-                           VINS_RUNNER_INSTALLED_VOCABULARY + "): pass --vocabulary FILE");
 }
 
 Eigen::Isometry3d isometry(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
@@ -182,10 +172,17 @@ RunSummary runOffline(const RunnerOptions& options) {
   pg_params.output_path = est_params.output_path;
   std::unique_ptr<pose_graph::LoopClosure> loop;
   if (pg_params.loop_closure) {
-    auto vocabulary =
-        std::make_shared<const pose_graph::Vocabulary>(pose_graph::Vocabulary::load(vocabularyPath(options)));
+    // --vocabulary, else the config's vocabulary_file, else the source tree's, else the installed
+    // one (vocabulary_setup.h); the pattern from the config or beside an original vocabulary.
+    const pose_graph::VocabularySetup vocabulary = pose_graph::loadVocabularySetup(
+        pg_params, options.vocabulary_path,
+        {VINS_RUNNER_SOURCE_VOCABULARY, VINS_RUNNER_INSTALLED_VOCABULARY});
+    if (!vocabulary.pattern_path.empty()) {
+      std::fprintf(stderr, "vins_run: %s\n", vocabulary.describe().c_str());
+    }
     loop = std::make_unique<pose_graph::LoopClosure>(
-        vocabulary, camera, isometry(Eigen::Quaterniond(est_params.R_b_c), est_params.p_b_c),
+        vocabulary.vocabulary, camera,
+        isometry(Eigen::Quaterniond(est_params.R_b_c), est_params.p_b_c),
         pose_graph::LoopClosureParams::fromPoseGraphParams(pg_params));
   } else if (options.save_map) {
     throw std::runtime_error("--save-map needs loop_closure 1 in " + options.config_path);

@@ -24,6 +24,14 @@ struct PoseGraphParams {
   bool load_previous_pose_graph = false;  ///< `load_previous_pose_graph`
   bool fast_relocalization = false;     ///< `fast_relocalization`
   std::string pose_graph_save_path;     ///< `pose_graph_save_path` (resolved against the config)
+  /// `vocabulary_file` (optional, not in the original, which loads support_files/brief_k10L6.bin):
+  /// the BRIEF vocabulary, ours or the original's (resolved against the config; empty: the
+  /// shipped one; vocabulary_setup.h)
+  std::string vocabulary_file;
+  /// `brief_pattern_file` (optional, not in the original): the BRIEF test pattern the vocabulary
+  /// was trained with, the original's brief_pattern.yml format (empty: the built-in pattern, or
+  /// brief_pattern.yml beside a vocabulary of the original's format)
+  std::string brief_pattern_file;
   bool save_image = true;               ///< `save_image`: keep keyframe images for debugging
   double visualize_camera_size = 0.4;   ///< `visualize_camera_size` [m]
   int skip_cnt = 0;                     ///< `skip_cnt` (optional): keyframes skipped between two used
