@@ -5,10 +5,13 @@ add_library(vins_pose_graph
   src/gaussian_smoothing.cpp
   src/keyframe_features.cpp
   src/vocabulary.cpp
+  src/original_vocabulary.cpp
+  src/vocabulary_setup.cpp
   src/keyframe_database.cpp
   src/loop_detector.cpp
   src/pose_graph.cpp
   src/map_io.cpp
+  src/original_map.cpp
   src/loop_closure.cpp
 )
 target_include_directories(vins_pose_graph PUBLIC

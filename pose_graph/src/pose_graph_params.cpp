@@ -36,6 +36,8 @@ PoseGraphParams PoseGraphParams::fromConfig(const ConfigReader& reader) {
     p.database_min_angle_deg = reader.getDouble("database_min_angle");
   }
   if (reader.has("pose_graph_window")) p.pose_graph_window = reader.getInt("pose_graph_window");
+  if (reader.has("vocabulary_file")) p.vocabulary_file = reader.getPath("vocabulary_file");
+  if (reader.has("brief_pattern_file")) p.brief_pattern_file = reader.getPath("brief_pattern_file");
   validateFromFile(reader, [&] { p.validate(); });
   return p;
 }
@@ -75,7 +77,13 @@ void PoseGraphParams::print(std::ostream& os) const {
      << (pose_graph_window == 0 ? " (unbounded)" : "") << "\n"
      << "  loop_fundamental_check   " << loop_fundamental_check << "\n"
      << "  brief_max_corners        " << brief_max_corners
-     << (brief_max_corners == 0 ? " (all)" : "") << "\n";
+     << (brief_max_corners == 0 ? " (all)" : "") << "\n"
+     << "  vocabulary_file          "
+     << (vocabulary_file.empty() ? std::string("(shipped)") : vocabulary_file) << "\n"
+     << "  brief_pattern_file       "
+     << (brief_pattern_file.empty() ? std::string("(built-in or beside the vocabulary)")
+                                    : brief_pattern_file)
+     << "\n";
 }
 
 std::string PoseGraphParams::resultLoopPath() const {
