@@ -30,7 +30,9 @@
 // Parameters: skip_cnt / skip_dis as private parameters (the original's launch file sets them)
 // apply where the config has no such key; a value that contradicts the config's is an error, as
 // is an optimization_period that is negative or not finite. The vocabulary is ~vocabulary_file,
-// else <~vins_folder>/vocabulary/brief_k10L5.bin, else the installed one.
+// else the config's vocabulary_file (the original's brief_k10L6.bin works, with its
+// brief_pattern.yml), else <~vins_folder>/vocabulary/brief_k10L5.bin, else the installed one
+// (vocabulary_setup.h).
 //
 // Threads: ROS callbacks only convert and queue (or correct a pose under the graph lock); a
 // process thread pairs and adds keyframes (detection included); an optimization thread runs the
@@ -74,6 +76,7 @@
 #include "vins/pose_graph/loop_closure.h"
 #include "vins/pose_graph/map_io.h"
 #include "vins/pose_graph/pose_graph_params.h"
+#include "vins/pose_graph/vocabulary_setup.h"
 
 #ifndef VINS_INSTALLED_VOCABULARY
 #define VINS_INSTALLED_VOCABULARY ""
@@ -612,7 +615,12 @@ class PoseGraphNode {
     }
     try {
       const auto t0 = std::chrono::steady_clock::now();
-      pg::saveMap(params_.pose_graph_save_path, map);
+      uint64_t pattern_checksum = 0;
+      {
+        std::lock_guard<std::mutex> lock(graph_mutex_);
+        pattern_checksum = lc_->patternChecksum();
+      }
+      pg::saveMap(params_.pose_graph_save_path, map, pattern_checksum);
       std::printf("pose_graph: saved %zu keyframes to %s in %.2f s\n", map.size(),
                   params_.pose_graph_save_path.c_str(),
                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
@@ -679,16 +687,15 @@ void applyLaunchParameter(ros::NodeHandle& pnh, const vins::ConfigReader& reader
   *value = from_launch;
 }
 
-std::string vocabularyPath(ros::NodeHandle& pnh) {
-  std::string path;
-  if (pnh.getParam("vocabulary_file", path) && !path.empty()) return path;
+/// Where the shipped vocabulary is looked for: <~vins_folder>/vocabulary/, then the installed one.
+std::vector<std::string> shippedVocabularyPaths(ros::NodeHandle& pnh) {
+  std::vector<std::string> paths;
   std::string folder;
   if (pnh.getParam("vins_folder", folder) && !folder.empty()) {
-    const std::filesystem::path p =
-        std::filesystem::path(folder) / "vocabulary" / "brief_k10L5.bin";
-    if (std::filesystem::exists(p)) return p.string();
+    paths.push_back((std::filesystem::path(folder) / "vocabulary" / "brief_k10L5.bin").string());
   }
-  return VINS_INSTALLED_VOCABULARY;
+  paths.emplace_back(VINS_INSTALLED_VOCABULARY);
+  return paths;
 }
 
 }  // namespace
@@ -738,14 +745,13 @@ int main(int argc, char** argv) {
     std::shared_ptr<const pg::Vocabulary> vocabulary;
     vins::camera_models::CameraPtr camera;
     if (params.loop_closure) {
-      const std::string voc_path = vocabularyPath(pnh);
-      if (voc_path.empty() || !std::filesystem::exists(voc_path)) {
-        throw std::runtime_error("the vocabulary file '" + voc_path +
-                                 "' does not exist (set ~vocabulary_file or ~vins_folder)");
-      }
-      vocabulary = std::make_shared<const pg::Vocabulary>(pg::Vocabulary::load(voc_path));
+      std::string override_path;
+      pnh.getParam("vocabulary_file", override_path);
+      const pg::VocabularySetup setup =
+          pg::loadVocabularySetup(params, override_path, shippedVocabularyPaths(pnh));
+      vocabulary = setup.vocabulary;
       camera = vins::camera_models::cameraFromConfig(reader);
-      ROS_INFO("pose_graph: vocabulary %s (%zu words)", voc_path.c_str(), vocabulary->numWords());
+      ROS_INFO("pose_graph: %s", setup.describe().c_str());
     }
     node = std::make_unique<PoseGraphNode>(
         nh, pnh, params, std::make_unique<pg::LoopClosure>(vocabulary, camera, T_b_c, lc_params),
