@@ -6,14 +6,10 @@ add_library(vins_camera_models
   src/kannala_brandt_camera.cpp
   src/mei_camera.cpp
   src/radtan_distortion.cpp
-  src/image_file.cpp
 )
-# image_file.h: OpenCV's image codecs are opened by soname at first use, not linked.
-set_source_files_properties(src/image_file.cpp PROPERTIES COMPILE_DEFINITIONS
-  "VINS_OPENCV_IMGCODECS_SONAME=\"$<TARGET_SONAME_FILE_NAME:opencv_imgcodecs>\"")
 target_include_directories(vins_camera_models PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(vins_camera_models PUBLIC Eigen3::Eigen opencv_core PRIVATE ${CMAKE_DL_LIBS})
+target_link_libraries(vins_camera_models PUBLIC Eigen3::Eigen opencv_core)
 install(TARGETS vins_camera_models
   ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
   LIBRARY DESTINATION ${VINS_LIB_DESTINATION})

@@ -36,7 +36,8 @@ endif()
 target_include_directories(vins_feature_tracker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vins_feature_tracker PUBLIC
-  vins_camera_models opencv_core opencv_imgproc opencv_video opencv_calib3d)
+  vins_camera_models opencv_core opencv_imgproc opencv_video opencv_calib3d
+  PRIVATE opencv_imgcodecs)
 install(TARGETS vins_feature_tracker
   ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
   LIBRARY DESTINATION ${VINS_LIB_DESTINATION})

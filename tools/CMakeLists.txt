@@ -16,7 +16,7 @@ target_include_directories(vins_runner PRIVATE ${VINS_LIBDEFLATE_INCLUDE_DIR})
 target_include_directories(vins_runner PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/runner/include>)
 target_link_libraries(vins_runner PUBLIC vins_feature_tracker vins_estimator vins_pose_graph
-  PRIVATE opencv_imgproc ${VINS_LIBDEFLATE_LIBRARY})
+  PRIVATE opencv_imgproc opencv_imgcodecs ${VINS_LIBDEFLATE_LIBRARY})
 # --dataset file.bag: librosbag, in ROS builds only (the plain build's vins_run says it has no ROS).
 if(VINS_ROS_ENABLED)
   target_sources(vins_runner PRIVATE runner/src/bag_dataset.cpp)

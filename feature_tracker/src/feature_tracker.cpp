@@ -2,13 +2,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
 #include "vins/common/config_reader.h"
-#include "vins/common/image_file.h"
 
 namespace vins::tracker {
 
@@ -22,12 +22,10 @@ double msSince(Clock::time_point t0) {
 
 cv::Mat loadFisheyeMask(const TrackerParams& params, const camera_models::Camera& camera) {
   if (!params.fisheye) return cv::Mat();
-  std::string why;
-  const cv::Mat raw = common::readGrayImage(params.fisheye_mask_path, &why);
+  const cv::Mat raw = cv::imread(params.fisheye_mask_path, cv::IMREAD_GRAYSCALE);
   if (raw.empty()) {
     throw ConfigError(params.config_file + ": key 'fisheye_mask': fisheye is 1 but the mask '" +
-                      params.fisheye_mask_path + "' cannot be read as an image" +
-                      (why.empty() ? std::string() : " (" + why + ")"));
+                      params.fisheye_mask_path + "' cannot be read as an image");
   }
   if (raw.cols != camera.imageWidth() || raw.rows != camera.imageHeight()) {
     throw ConfigError(params.config_file + ": key 'fisheye_mask': the mask '" +

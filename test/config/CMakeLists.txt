@@ -1,4 +1,4 @@
-vins_add_gtest(test_config_reader SOURCES test_config_reader.cpp test_image_file.cpp
-  LIBS vins_camera_models opencv_imgcodecs)
+vins_add_gtest(test_config_reader SOURCES test_config_reader.cpp
+  LIBS vins_camera_models)
 vins_add_gtest(test_module_params SOURCES test_module_params.cpp
   LIBS vins_camera_models vins_feature_tracker vins_estimator vins_pose_graph)

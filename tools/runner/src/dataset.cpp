@@ -1,10 +1,10 @@
 #include "vins/runner/dataset.h"
 
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 #include <utility>
 
-#include "vins/common/image_file.h"
 #include "vins/runner/euroc_dataset.h"
 #include "vins/runner/png_gray_reader.h"
 #ifdef VINS_RUNNER_WITH_ROSBAG
@@ -18,7 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 
 /// An ASL folder: the lists from EurocDataset, each image read when asked for (PngGrayReader,
-/// or cv::imread through image_file.h for what it declines: the same pixels either way).
+/// or cv::imread for what it declines: the same pixels either way).
 class EurocFolderDataset final : public Dataset {
  public:
   explicit EurocFolderDataset(const std::string& folder) {
@@ -43,11 +43,10 @@ class EurocFolderDataset final : public Dataset {
       return r;
     }
     r.image = png_.read(path);
-    std::string why;
-    if (r.image.empty()) r.image = common::readGrayImage(path, &why);
+    if (r.image.empty()) r.image = cv::imread(path, cv::IMREAD_GRAYSCALE);
     if (r.image.empty()) {
       r.status = ImageRead::Status::kUnreadable;
-      r.error = "image " + path + " cannot be decoded" + (why.empty() ? "" : " (" + why + ")");
+      r.error = "image " + path + " cannot be decoded";
     }
     return r;
   }
