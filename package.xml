@@ -26,7 +26,6 @@
   <build_depend>eigen</build_depend>
   <depend>libceres-dev</depend>
   <depend>libopencv-dev</depend>
-  <depend>libdeflate-dev</depend>
 
   <exec_depend>roslaunch</exec_depend>
   <test_depend>gtest</test_depend>

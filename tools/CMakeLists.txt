@@ -6,17 +6,12 @@ target_link_libraries(vins_config_check PRIVATE
 install(TARGETS vins_config_check RUNTIME DESTINATION ${VINS_BIN_DESTINATION})
 
 # The offline runner: tracker -> estimator in one process.
-# libdeflate (Debian's libdeflate-dev) inflates the folder's PNG files (png_gray_reader.h).
-find_path(VINS_LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
-find_library(VINS_LIBDEFLATE_LIBRARY deflate REQUIRED)
 add_library(vins_runner runner/src/dataset.cpp runner/src/euroc_dataset.cpp
-  runner/src/offline_runner.cpp runner/src/initialization_json.cpp runner/src/png_gray_reader.cpp
-  runner/src/png_unfilter.cpp)
-target_include_directories(vins_runner PRIVATE ${VINS_LIBDEFLATE_INCLUDE_DIR})
+  runner/src/offline_runner.cpp runner/src/initialization_json.cpp)
 target_include_directories(vins_runner PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/runner/include>)
 target_link_libraries(vins_runner PUBLIC vins_feature_tracker vins_estimator vins_pose_graph
-  PRIVATE opencv_imgproc opencv_imgcodecs ${VINS_LIBDEFLATE_LIBRARY})
+  PRIVATE opencv_imgproc opencv_imgcodecs)
 # --dataset file.bag: librosbag, in ROS builds only (the plain build's vins_run says it has no ROS).
 if(VINS_ROS_ENABLED)
   target_sources(vins_runner PRIVATE runner/src/bag_dataset.cpp)
@@ -31,10 +26,6 @@ target_compile_definitions(vins_runner PRIVATE
 install(TARGETS vins_runner
   ARCHIVE DESTINATION ${VINS_LIB_DESTINATION}
   LIBRARY DESTINATION ${VINS_LIB_DESTINATION})
-# vins_png_bench [--images CAM_DIR]: cv::imread against PngGrayReader per image (not installed).
-add_executable(vins_png_bench bench/bench_png.cpp)
-target_link_libraries(vins_png_bench PRIVATE vins_runner opencv_imgcodecs)
-target_compile_definitions(vins_png_bench PRIVATE VINS_SHARED_DATA_DIR="${VINS_SHARED_DATA_DIR}")
 add_executable(vins_run vins_run.cpp)
 target_link_libraries(vins_run PRIVATE vins_runner)
 # vins_run allocates and frees small blocks by the thousand per frame (the Ceres problems, the

@@ -6,7 +6,6 @@
 #include <utility>
 
 #include "vins/runner/euroc_dataset.h"
-#include "vins/runner/png_gray_reader.h"
 #ifdef VINS_RUNNER_WITH_ROSBAG
 #include "vins/runner/bag_dataset.h"
 #endif
@@ -17,8 +16,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// An ASL folder: the lists from EurocDataset, each image read when asked for (PngGrayReader,
-/// or cv::imread for what it declines: the same pixels either way).
+/// An ASL folder: the lists from EurocDataset, each image read when asked for
+/// (cv::imread, IMREAD_GRAYSCALE).
 class EurocFolderDataset final : public Dataset {
  public:
   explicit EurocFolderDataset(const std::string& folder) {
@@ -42,8 +41,7 @@ class EurocFolderDataset final : public Dataset {
       r.error = "image " + path + " does not exist";
       return r;
     }
-    r.image = png_.read(path);
-    if (r.image.empty()) r.image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+    r.image = cv::imread(path, cv::IMREAD_GRAYSCALE);
     if (r.image.empty()) {
       r.status = ImageRead::Status::kUnreadable;
       r.error = "image " + path + " cannot be decoded";
@@ -53,7 +51,6 @@ class EurocFolderDataset final : public Dataset {
 
  private:
   std::vector<std::string> paths_;
-  PngGrayReader png_;
 };
 
 }  // namespace
