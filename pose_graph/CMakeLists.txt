@@ -2,7 +2,6 @@
 add_library(vins_pose_graph
   src/pose_graph_params.cpp
   src/brief.cpp
-  src/gaussian_smoothing.cpp
   src/keyframe_features.cpp
   src/vocabulary.cpp
   src/keyframe_database.cpp

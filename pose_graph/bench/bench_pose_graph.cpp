@@ -46,7 +46,6 @@
 
 #include "vins/camera_models/pinhole_camera.h"
 #include "vins/common/sample_stats.h"
-#include "vins/pose_graph/gaussian_smoothing.h"
 #include "vins/pose_graph/keyframe_database.h"
 #include "vins/pose_graph/loop_detector.h"
 #include "vins/pose_graph/pose_graph.h"
@@ -331,30 +330,21 @@ int main(int argc, char** argv) {
       (void)direct;
       (void)v;
     }
-    // The smoothing before the tests, ours and OpenCV's in turn on each image (fastest of 3).
-    std::vector<double> t_smooth_own, t_smooth_cv;
-    const GaussianSmoother smoother(9, 2.0);
+    // The smoothing before the tests (cv::GaussianBlur) on each image (fastest of 3).
+    std::vector<double> t_smooth_cv;
     for (const cv::Mat& im : imgs) {
-      double best_own = 1e30, best_cv = 1e30;
+      double best_cv = 1e30;
       for (int pass = 0; pass < 3; ++pass) {
-        t0 = Clock::now();
-        const cv::Mat a = smoother.apply(im);
-        best_own = std::min(best_own, msSince(t0));
         t0 = Clock::now();
         cv::Mat b;
         cv::GaussianBlur(im, b, cv::Size(9, 9), 2.0, 2.0, cv::BORDER_REFLECT_101);
         best_cv = std::min(best_cv, msSince(t0));
-        if (cv::norm(a, b, cv::NORM_INF) != 0.0) std::fprintf(stderr, "smoothing differs\n");
       }
-      t_smooth_own.push_back(best_own);
       t_smooth_cv.push_back(best_cv);
     }
     std::printf("%-52s %9s %9s %9s %7s\n", "[ms]", "median", "p95", "mean", "n");
     row("describe keyframe (BRIEF window + 500 FAST)", t_extract);
-    row(smoother.ownFilter() ? "  of which smoothing (9x9, sigma 2), GaussianSmoother"
-                             : "  of which smoothing (9x9, sigma 2), OpenCV's (fallback)",
-        t_smooth_own);
-    row("  the same with cv::GaussianBlur", t_smooth_cv);
+    row("  of which smoothing (9x9, sigma 2, cv::GaussianBlur)", t_smooth_cv);
     row("BoW transform (+ direct index, level 2)", t_bow);
     char name[96];
     std::snprintf(name, sizeof(name), "database query (%d keyframes, 4 results)", num_keyframes);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <stdexcept>
 
@@ -83,14 +84,17 @@ const BriefParams& checked(const BriefParams& params) {
 }  // namespace
 
 BriefExtractor::BriefExtractor(const BriefParams& params)
-    : params_(checked(params)),
-      smoother_(params_.smoothing_kernel_px, params_.smoothing_sigma_px) {}
+    : params_(checked(params)) {}
 
 cv::Mat BriefExtractor::smooth(const cv::Mat& image) const {
   if (image.empty() || image.type() != CV_8UC1) {
     throw std::invalid_argument("BriefExtractor::smooth: expected a non-empty CV_8UC1 image");
   }
-  return smoother_.apply(image);
+  cv::Mat smoothed;
+  const cv::Size kernel(params_.smoothing_kernel_px, params_.smoothing_kernel_px);
+  cv::GaussianBlur(image, smoothed, kernel, params_.smoothing_sigma_px, params_.smoothing_sigma_px,
+                   cv::BORDER_REFLECT_101);
+  return smoothed;
 }
 
 bool BriefExtractor::inBounds(const cv::Point2f& px, int width, int height) {

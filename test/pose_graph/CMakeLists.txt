@@ -4,7 +4,6 @@
 vins_add_gtest(vins_pose_graph_test
   SOURCES
     test_brief.cpp
-    test_gaussian_smoothing.cpp
     test_vocabulary.cpp
     test_database.cpp
     test_verification.cpp

@@ -13,7 +13,7 @@
 /// every platform; its checksum is briefPatternChecksum().
 ///
 /// Smoothing: a 9 x 9 Gaussian kernel with sigma 2 px (as the BRIEF paper recommends), border
-/// reflected (cv::BORDER_REFLECT_101), cv::GaussianBlur's bytes (GaussianSmoother). A keypoint
+/// reflected (cv::BORDER_REFLECT_101), by cv::GaussianBlur. A keypoint
 /// is described at its nearest pixel; points closer than kBriefMaxOffsetPx = 23 px to the image
 /// border (so that some test would leave the image) are dropped: describe() returns false for
 /// them.
@@ -22,8 +22,6 @@
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <vector>
-
-#include "vins/pose_graph/gaussian_smoothing.h"
 
 namespace vins::pose_graph {
 
@@ -96,7 +94,6 @@ class BriefExtractor {
 
  private:
   BriefParams params_;
-  GaussianSmoother smoother_;  ///< cv::GaussianBlur's bytes (gaussian_smoothing.h)
 };
 
 /// @brief FAST corner detection (cv::FAST, non-maximum suppression) as the pose graph uses it.
