@@ -17,21 +17,13 @@ add_library(vins_feature_tracker
 set_source_files_properties(src/shi_tomasi.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 # CLAHE reproduces cv::CLAHE's float rounding: one rounding per multiply and add, never fused.
 set_source_files_properties(src/clahe.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
-# (and an AVX2 variant of its blend, below, chosen at run time)
-# track_refinement's sampling loop: an AVX2 variant (hardware gathers) beside the portable one,
-# chosen at run time; only this file is compiled for AVX2 (see patch_sampling_kernel.h).
+# The pyramidal LK: an AVX2 variant beside the portable one, chosen at run time; only this file
+# is compiled for AVX2 (see lk_flow_kernel.h).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND
    CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_sources(vins_feature_tracker PRIVATE src/patch_sampling_avx2.cpp src/lk_flow_avx2.cpp
-    src/clahe_avx2.cpp)
-  set_source_files_properties(src/patch_sampling_avx2.cpp src/lk_flow_avx2.cpp
-    PROPERTIES COMPILE_OPTIONS -mavx2)
-  set_source_files_properties(src/clahe_avx2.cpp PROPERTIES COMPILE_OPTIONS
-    "-mavx2;-ffp-contract=off")
+  target_sources(vins_feature_tracker PRIVATE src/lk_flow_avx2.cpp)
+  set_source_files_properties(src/lk_flow_avx2.cpp PROPERTIES COMPILE_OPTIONS -mavx2)
   set_source_files_properties(src/lk_flow.cpp PROPERTIES COMPILE_DEFINITIONS VINS_HAVE_LK_AVX2=1)
-  set_property(SOURCE src/clahe.cpp APPEND PROPERTY COMPILE_DEFINITIONS VINS_HAVE_CLAHE_AVX2=1)
-  set_source_files_properties(src/patch_sampling.cpp PROPERTIES
-    COMPILE_DEFINITIONS VINS_HAVE_PATCH_SAMPLING_AVX2=1)
 endif()
 target_include_directories(vins_feature_tracker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -231,11 +231,9 @@ int main(int argc, char** argv) {
     }
   }
   // track_refinement's sampling loop alone: one template per image at its centre, sampled under
-  // a mild affine warp (1 % scale, 1 degree) by the portable loop and by the AVX2 one, fastest of
-  // 3 runs of 200 passes each.
+  // a mild affine warp (1 % scale, 1 degree), fastest of 3 runs of 200 passes each.
   {
-    std::vector<double> t_portable, t_avx2;
-    std::size_t differing = 0;
+    std::vector<double> t_sampling;
     vins::tracker::AffineWarp warp;
     warp.A << 1.01, -0.017, 0.017, 1.01;
     for (const cv::Mat& img : images) {
@@ -245,39 +243,23 @@ int main(int argc, char** argv) {
       if (!tpl) continue;
       warp.t_px = Eigen::Vector2d(centre.x + 0.4, centre.y - 0.2);
       const vins::tracker::PatchSampleInput in = vins::tracker::patchSampleInput(img, *tpl, warp);
-      vins::tracker::PatchSampleSums a, b;
-      double best_portable = 1e30, best_avx2 = 1e30;
+      vins::tracker::PatchSampleSums a;
+      double best = 1e30;
       for (int rep = 0; rep < 3; ++rep) {
         auto t0 = std::chrono::steady_clock::now();
-        for (int k = 0; k < 200; ++k) vins::tracker::samplePatchPortable(in, &a);
+        for (int k = 0; k < 200; ++k) vins::tracker::samplePatch(in, &a);
         auto t1 = std::chrono::steady_clock::now();
-        if (vins::tracker::patchSamplingHasAvx2()) {
-          for (int k = 0; k < 200; ++k) vins::tracker::samplePatchAvx2(in, &b);
-        }
-        auto t2 = std::chrono::steady_clock::now();
-        best_portable = std::min(best_portable,
-                                 std::chrono::duration<double, std::micro>(t1 - t0).count() / 200);
-        best_avx2 = std::min(best_avx2,
-                             std::chrono::duration<double, std::micro>(t2 - t1).count() / 200);
+        best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count() / 200);
       }
-      if (vins::tracker::patchSamplingHasAvx2() && std::memcmp(&a, &b, sizeof(a)) != 0) {
-        ++differing;
-      }
-      t_portable.push_back(best_portable);
-      if (vins::tracker::patchSamplingHasAvx2()) t_avx2.push_back(best_avx2);
+      t_sampling.push_back(best);
     }
-    std::printf("\ntrack_refinement's sampling loop alone (%d x %d patch, %zu images, AVX2 %s, "
-                "%zu with other sums)\n",
+    std::printf("\ntrack_refinement's sampling loop alone (%d x %d patch, %zu images)\n",
                 params.klt_window_px / 2 * 2 + 1, params.klt_window_px / 2 * 2 + 1,
-                t_portable.size(), vins::tracker::patchSamplingHasAvx2() ? "used" : "not available",
-                differing);
+                t_sampling.size());
     std::printf("%-34s %10s %10s %10s\n", "sampling [us per pass]", "median", "p95", "mean");
-    for (const auto& [name, v] : {std::pair<const char*, std::vector<double>*>{
-                                      "portable", &t_portable},
-                                  {"AVX2", &t_avx2}}) {
-      if (v->empty()) continue;
-      const vins::SampleStats st = vins::sampleStats(*v);
-      std::printf("%-34s %10.3f %10.3f %10.3f\n", name, st.median, st.p95, st.mean);
+    if (!t_sampling.empty()) {
+      const vins::SampleStats st = vins::sampleStats(t_sampling);
+      std::printf("%-34s %10.3f %10.3f %10.3f\n", "samplePatch", st.median, st.p95, st.mean);
     }
   }
   // The pyramidal LK alone: each image's 150 corners tracked into the same image moved by

@@ -1,8 +1,5 @@
 #include "vins/feature_tracker/clahe.h"
 
-#include "clahe_blend.h"
-#include "vins/common/avx2_dispatch.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -19,18 +16,13 @@ namespace {
 
 constexpr int kBins = 256;
 
+/// Round to nearest, ties to even (what cvRound does in the default rounding mode) for
+/// 0 <= v < 2^22: adding 1.5 * 2^23 leaves no fraction bits, so the sum is rounded by the FPU.
+constexpr float kClaheRoundMagic = 12582912.0f;
+
 // Four lanes of float / int32 (GCC and Clang vector extensions: SSE2 on x86-64, NEON on ARM).
 typedef float F4 __attribute__((vector_size(16)));
 typedef std::int32_t I4 __attribute__((vector_size(16)));
-
-/// True when the blend's AVX2 variant is built and the processor has AVX2.
-bool blendHasAvx2() {
-#if defined(VINS_HAVE_CLAHE_AVX2)
-  return common::cpuHasAvx2();
-#else
-  return false;
-#endif
-}
 
 inline F4 loadF4(const float* p) {
   F4 v;
@@ -190,12 +182,6 @@ void Clahe::apply(const cv::Mat& mono8, cv::Mat* out) {
       return __builtin_convertvector((res + kClaheRoundMagic) - kClaheRoundMagic, I4);
     };
     int x = 0;
-#if defined(VINS_HAVE_CLAHE_AVX2)
-    if (!force_portable_ && blendHasAvx2()) {
-      x = claheBlendRowAvx2(
-          ClaheBlendRow{packed, base, xa_.data(), xa1_.data(), ya, ya1, src, dst, cols});
-    }
-#endif
 #if defined(__SSE2__)
     for (; x + 16 <= cols; x += 16) {
       const __m128i lo = _mm_packs_epi32(reinterpret_cast<__m128i>(blend4(x)),

@@ -1,8 +1,8 @@
 #pragma once
 // The per-point routine of lk_flow.h, included by lk_flow.cpp (portable) and lk_flow_avx2.cpp
 // (-mavx2). Everything here is in an unnamed namespace and uses only built-in types, so each
-// translation unit keeps its own copy compiled for its own instruction set (see
-// patch_sampling_kernel.h for why nothing may be shared).
+// translation unit keeps its own copy compiled for its own instruction set (no inline function
+// is shared, and so none can be merged across them by the linker).
 //
 // Floats only, no FMA (neither variant enables it), so both compute the same values.
 

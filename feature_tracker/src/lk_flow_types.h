@@ -1,6 +1,6 @@
 #pragma once
 // Plain types shared by lk_flow.cpp and the two compilations of lk_flow_kernel.h (built-in types
-// only: see patch_sampling_kernel.h).
+// only: see lk_flow_kernel.h).
 
 #include <cstddef>
 #include <cstdint>

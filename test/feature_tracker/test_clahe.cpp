@@ -26,17 +26,10 @@ cv::Mat opencvClahe(const cv::Mat& img, double clip, int tiles_x, int tiles_y) {
   return out;
 }
 
-/// Our CLAHE's output; its portable blend (where the AVX2 one runs by default) must give the
-/// same bytes, so every comparison with OpenCV covers both.
 cv::Mat ours(const cv::Mat& img, double clip, int tiles_x, int tiles_y) {
   vt::Clahe clahe(clip, tiles_x, tiles_y);
   cv::Mat out;
   clahe.apply(img, &out);
-  vt::Clahe portable(clip, tiles_x, tiles_y);
-  portable.forcePortableBlend(true);
-  cv::Mat out_portable;
-  portable.apply(img, &out_portable);
-  EXPECT_EQ(cv::norm(out, out_portable, cv::NORM_INF), 0.0) << "portable blend";
   return out;
 }
 

@@ -1,12 +1,10 @@
-// track_refinement's sampling loop (patch_sampling.h) against a plain double-precision loop, and
-// its AVX2 variant against the portable one bit for bit, on random warps that put the 2x2
-// neighbourhoods in one row pair (the AVX2 shuffle path), across row pairs (its gather path),
-// stretched to the shuffle path's 16-byte limit, at the image's four borders and on an image with
-// a row step larger than its width.
+// track_refinement's sampling loop (patch_sampling.h) against a plain double-precision loop, on
+// random warps that put the 2x2 neighbourhoods in one row pair and across row pairs, stretched
+// along the rows, at the image's four borders and on an image with a row step larger than its
+// width.
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <opencv2/core.hpp>
 #include <random>
 #include <vector>
@@ -57,30 +55,23 @@ vt::PatchSampleInput inputFor(const cv::Mat& im, const vt::PatchTemplate& tpl, c
   return vt::patchSampleInput(im, tpl, warp);
 }
 
-/// Compares the loop (both variants) with the reference for @p warps on @p im.
+/// Compares the loop with the reference for @p warps on @p im.
 void check(const cv::Mat& im, const vt::PatchTemplate& tpl, const std::vector<Warp>& warps) {
   for (const Warp& w : warps) {
     const vt::PatchSampleSums ref = reference(im, tpl, w);
     const vt::PatchSampleInput in = inputFor(im, tpl, w);
-    vt::PatchSampleSums portable;
-    vt::samplePatchPortable(in, &portable);
+    vt::PatchSampleSums sums;
+    vt::samplePatch(in, &sums);
     // Float positions (6e-5 px at 750 px) and float products: relative to the sum of |terms|.
     const double n = static_cast<double>(tpl.pixels);
-    EXPECT_NEAR(portable.sum_i, ref.sum_i, 1e-5 * 255.0 * n);
-    EXPECT_NEAR(portable.sum_ii, ref.sum_ii, 1e-5 * 255.0 * 255.0 * n);
-    EXPECT_NEAR(portable.sum_it, ref.sum_it, 1e-5 * 255.0 * 255.0 * n);
+    EXPECT_NEAR(sums.sum_i, ref.sum_i, 1e-5 * 255.0 * n);
+    EXPECT_NEAR(sums.sum_ii, ref.sum_ii, 1e-5 * 255.0 * 255.0 * n);
+    EXPECT_NEAR(sums.sum_it, ref.sum_it, 1e-5 * 255.0 * 255.0 * n);
     for (int j = 0; j < 6; ++j) {
       double magnitude = 0.0;
       const std::size_t plane = static_cast<std::size_t>(2 * tpl.half_px + 1) * tpl.row_stride;
       for (std::size_t k = 0; k < plane; ++k) magnitude += std::abs(tpl.steepest[j * plane + k]);
-      EXPECT_NEAR(portable.sd_i[j], ref.sd_i[j], 1e-5 * 255.0 * magnitude) << "parameter " << j;
-    }
-    if (vt::patchSamplingHasAvx2()) {
-      vt::PatchSampleSums avx2;
-      vt::samplePatchAvx2(in, &avx2);
-      EXPECT_EQ(std::memcmp(&avx2, &portable, sizeof(avx2)), 0)
-          << "A " << w.a[0] << " " << w.a[1] << " " << w.a[2] << " " << w.a[3] << " t " << w.t[0]
-          << " " << w.t[1];
+      EXPECT_NEAR(sums.sd_i[j], ref.sd_i[j], 1e-5 * 255.0 * magnitude) << "parameter " << j;
     }
   }
 }
@@ -94,7 +85,7 @@ cv::Mat noiseImage(int rows, int cols, std::uint32_t seed) {
 
 }  // namespace
 
-TEST(PatchSampling, MatchesADoubleLoopAndTheVariantsAgreeBitForBit) {
+TEST(PatchSampling, MatchesADoubleLoop) {
   const cv::Mat im = noiseImage(480, 752, 3);
   const std::optional<vt::PatchTemplate> tpl = vt::makePatchTemplate(im, cv::Point2f(300, 200), 10);
   ASSERT_TRUE(tpl.has_value());
@@ -111,8 +102,7 @@ TEST(PatchSampling, MatchesADoubleLoopAndTheVariantsAgreeBitForBit) {
     auto d = [&] { return mild ? near_identity(rng) : strong(rng); };
     warps.push_back({{1 + d(), d(), d(), 1 + d()}, {where(rng), std::min(where(rng), 430.0)}});
   }
-  // Stretched along the rows: a block of 8 neighbourhoods spans 13 to 18 bytes of one row, on
-  // both sides of what the AVX2 variant's 16-byte loads hold.
+  // Stretched along the rows: a block of 8 neighbourhoods spans 13 to 18 bytes of one row.
   for (double sx = 1.8; sx <= 2.45; sx += 0.05) {
     warps.push_back({{sx, 0, 0, 1}, {where(rng) * 0.8 + 20.0, std::min(where(rng), 430.0)}});
   }
@@ -120,8 +110,8 @@ TEST(PatchSampling, MatchesADoubleLoopAndTheVariantsAgreeBitForBit) {
 }
 
 TEST(PatchSampling, AtTheImageBordersAndWithAWideRowStep) {
-  // The patch's corner neighbourhoods touch every border (the AVX2 loads and gathers must stay
-  // inside the image), on a continuous image and on a view into a wider one.
+  // The patch's corner neighbourhoods touch every border (the loads must stay inside the image),
+  // on a continuous image and on a view into a wider one.
   const cv::Mat parent = noiseImage(120, 200, 5);
   const cv::Mat continuous = parent(cv::Rect(0, 0, 160, 120)).clone();
   const cv::Mat view = parent(cv::Rect(20, 0, 160, 120));

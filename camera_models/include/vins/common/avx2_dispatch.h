@@ -8,8 +8,8 @@
 /// the same bits in both. Elsewhere (another architecture or compiler) it is empty and the
 /// function is compiled once.
 ///
-/// cpuHasAvx2() is for the hand-written variants in their own files compiled with -mavx2: true
-/// when the processor running this has AVX2 (asked once).
+/// cpuHasAvx2() is for the hand-written variant in its own file compiled with -mavx2 (the
+/// pyramidal LK's, lk_flow_avx2.cpp): true when the processor running this has AVX2 (asked once).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define VINS_CLONES_AVX2 __attribute__((target_clones("avx2", "default")))
 #else

@@ -7,9 +7,9 @@
 /// The tracker equalizes every camera image (20 Hz on EuRoC) before KLT, as VINS-Mono does with
 /// cv::createCLAHE(3.0, 8 x 8); cv::CLAHE's blend loads four table entries per pixel and
 /// computes one pixel at a time. Here the four entries a pixel needs sit next to each other in
-/// one 32-bit word (a table rebuilt per band of rows, 9 KB), and four pixels (eight with AVX2,
-/// chosen at run time) are blended at once in float with OpenCV's order of operations, so the
-/// rounding, and therefore every output byte, is the same.
+/// one 32-bit word (a table rebuilt per band of rows, 9 KB), and four pixels are blended at once
+/// in float (GCC vector extensions: SSE2 on x86-64, NEON on arm64) with OpenCV's order of
+/// operations, so the rounding, and therefore every output byte, is the same.
 
 #include <cstdint>
 #include <opencv2/core.hpp>
@@ -28,10 +28,6 @@ class Clahe {
   /// has the size and type; must not alias @p mono8).
   void apply(const cv::Mat& mono8, cv::Mat* out);
 
-  /// @brief With @p on, the blend runs its portable four-lane loop even where the AVX2 variant
-  /// would (x86-64 processors with AVX2); both give the same bytes. For tests and benchmarks.
-  void forcePortableBlend(bool on) { force_portable_ = on; }
-
  private:
   void computeTileLuts(const cv::Mat& src_for_lut, cv::Size tile);
   void packRowBand(int ty1, int ty2);
@@ -46,7 +42,6 @@ class Clahe {
   std::vector<float> xa1_;               ///< per column: weight of the left tile
   std::vector<std::uint32_t> hist_;      ///< tiles_x * 4 partial histograms of one tile row
   cv::Mat padded_;                       ///< the reflected image when the grid does not divide it
-  bool force_portable_ = false;
 };
 
 }  // namespace vins::tracker

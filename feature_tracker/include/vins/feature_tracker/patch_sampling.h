@@ -1,13 +1,9 @@
 #pragma once
 /// @file
 /// @brief The sampling pass of track_refinement: one affine-warped patch of an 8-bit image,
-/// bilinearly sampled, reduced to the sums the Gauss-Newton step and the NCC need.
-///
-/// Plain types only (no Eigen, no OpenCV), so that the AVX2 variant can live in a translation
-/// unit compiled with -mavx2 without sharing any inline code or struct layout with the rest of
-/// the program. Both variants run the same float operations in the same order (the AVX2 one
-/// reads the 2x2 neighbourhoods with gathers instead of scalar loads), so they return the same
-/// sums bit for bit.
+/// bilinearly sampled, reduced to the sums the Gauss-Newton step and the NCC need: float lanes
+/// of GCC vector extensions (SSE2 on x86-64, NEON on arm64), the 2x2 neighbourhoods read with
+/// scalar loads.
 
 #include <cstddef>
 #include <cstdint>
@@ -38,16 +34,7 @@ struct PatchSampleSums {
 };
 
 /// @brief Samples the patch; every 2x2 neighbourhood the warp reaches must lie inside the image
-/// (the caller checks the warped corners). Uses the AVX2 variant when the processor has it.
+/// (the caller checks the warped corners).
 void samplePatch(const PatchSampleInput& in, PatchSampleSums* out);
-
-/// @brief The variant without AVX2 (any processor).
-void samplePatchPortable(const PatchSampleInput& in, PatchSampleSums* out);
-
-/// @brief True when this build has the AVX2 variant and the processor runs it.
-bool patchSamplingHasAvx2();
-
-/// @brief The AVX2 variant; call only when patchSamplingHasAvx2().
-void samplePatchAvx2(const PatchSampleInput& in, PatchSampleSums* out);
 
 }  // namespace vins::tracker
