@@ -1,12 +1,11 @@
 #include "vins/runner/dataset.h"
 
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 #include <utility>
 
-#include "vins/common/image_file.h"
 #include "vins/runner/euroc_dataset.h"
-#include "vins/runner/png_gray_reader.h"
 #ifdef VINS_RUNNER_WITH_ROSBAG
 #include "vins/runner/bag_dataset.h"
 #endif
@@ -17,8 +16,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// An ASL folder: the lists from EurocDataset, each image read when asked for (PngGrayReader,
-/// or cv::imread through image_file.h for what it declines: the same pixels either way).
+/// An ASL folder: the lists from EurocDataset, each image read when asked for
+/// (cv::imread, IMREAD_GRAYSCALE).
 class EurocFolderDataset final : public Dataset {
  public:
   explicit EurocFolderDataset(const std::string& folder) {
@@ -42,19 +41,16 @@ class EurocFolderDataset final : public Dataset {
       r.error = "image " + path + " does not exist";
       return r;
     }
-    r.image = png_.read(path);
-    std::string why;
-    if (r.image.empty()) r.image = common::readGrayImage(path, &why);
+    r.image = cv::imread(path, cv::IMREAD_GRAYSCALE);
     if (r.image.empty()) {
       r.status = ImageRead::Status::kUnreadable;
-      r.error = "image " + path + " cannot be decoded" + (why.empty() ? "" : " (" + why + ")");
+      r.error = "image " + path + " cannot be decoded";
     }
     return r;
   }
 
  private:
   std::vector<std::string> paths_;
-  PngGrayReader png_;
 };
 
 }  // namespace
