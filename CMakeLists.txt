@@ -21,6 +21,14 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Every multiply and add rounded on its own, as written: GCC (and clang within a statement) fuses
+# a * b + c into one fused multiply-add wherever the target has the instruction, which arm64
+# always has, and the results then differ in the last bits from x86-64's, whose baseline (and
+# AVX2, without -mfma) has none, so nothing changes there. Code that reproduces OpenCV's or
+# another variant's float results (CLAHE, the LK kernel, the Shi-Tomasi scores) depends on it.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-ffp-contract=off)
+endif()
 if(VINS_WERROR)
   add_compile_options(-Werror)
 endif()
