@@ -96,6 +96,26 @@ function(vins_add_gtest name)
                        DISCOVERY_TIMEOUT 60 ${properties})
 endfunction()
 
+# vins_test_program(<var> <target>): a command that runs program <target>, for test scripts that
+# start it themselves: its file, or in a cross build (CMAKE_CROSSCOMPILING_EMULATOR, e.g.
+# cmake/aarch64-linux-gnu.cmake) a shell script beside it that runs it through the emulator.
+function(vins_test_program var target)
+  if(NOT CMAKE_CROSSCOMPILING_EMULATOR)
+    set(${var} "$<TARGET_FILE:${target}>" PARENT_SCOPE)
+    return()
+  endif()
+  set(command "")
+  foreach(word IN LISTS CMAKE_CROSSCOMPILING_EMULATOR)
+    string(APPEND command "'${word}' ")
+  endforeach()
+  set(launcher "${CMAKE_BINARY_DIR}/emulated/${target}")
+  file(GENERATE OUTPUT "${launcher}"
+       CONTENT "#!/bin/sh\nexec ${command}'$<TARGET_FILE:${target}>' \"$@\"\n"
+       FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+                        WORLD_READ WORLD_EXECUTE)
+  set(${var} "${launcher}" PARENT_SCOPE)
+endfunction()
+
 add_subdirectory(camera_models)
 add_subdirectory(feature_tracker)
 add_subdirectory(vins_estimator)

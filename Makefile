@@ -5,6 +5,7 @@
 #   make sanitize  the core under ASan + UBSan in build/asan: its ctest and vins_run (not in test)
 #   make fuzz    the libFuzzer targets (clang) in build/fuzz, FUZZ_SECONDS (60) each (not in test)
 #   make long    30 min of loops through vins_run (memory, resets, pose graph), then fuzz (not in test)
+#   make test-arm64  the core cross-built for arm64 in build/arm64, its ctest under qemu (not in test)
 # Debian's tools come first on PATH: a pyenv python3 breaks catkin (no catkin_pkg).
 SHELL := /bin/bash
 export PATH := /usr/bin:/bin:/usr/sbin:/sbin:$(PATH)
@@ -19,12 +20,12 @@ COLCON_ARGS := --event-handlers console_direct+ --cmake-args -DCMAKE_BUILD_TYPE=
   -DVINS_BUILD_TESTS=ON -DVINS_BUILD_CORE_TESTS=OFF
 
 .PHONY: all deps deps-core build build-core test test-core test-ros demo rviz-check sanitize fuzz \
-  long clean help
+  long test-arm64 clean help
 
 all: build
 
 help:
-	@sed -n '2,8p' Makefile
+	@sed -n '2,9p' Makefile
 
 deps:
 	@bash scripts/install_deps.sh
@@ -80,6 +81,11 @@ fuzz:
 long: build-core
 	@bash scripts/install_deps.sh --fuzz
 	bash scripts/long_run.sh
+
+# The core and its tests cross-built for arm64 against an arm64 root of Debian's packages
+# (build/arm64/sysroot, made once), ctest through qemu-aarch64-static; times each phase.
+test-arm64:
+	JOBS=$(JOBS) bash scripts/test_arm64.sh
 
 clean:
 	rm -rf build/core build/vins install log

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Installs what building and testing `vins` needs on Debian 12, and nothing that is already there.
 #
-#   scripts/install_deps.sh [--core-only] [--viewer] [--fuzz] [--venv DIR]
+#   scripts/install_deps.sh [--core-only] [--viewer] [--fuzz] [--arm64 DIR] [--venv DIR]
 #   (--viewer adds rviz, Xvfb and ImageMagick for make rviz-check; --fuzz adds clang and its
-#   libFuzzer and sanitizer runtimes for make fuzz / make long: CI needs neither)
+#   libFuzzer and sanitizer runtimes for make fuzz / make long; --arm64 adds the arm64 cross
+#   compiler and qemu, and makes in DIR an arm64 root with the core's libraries, for
+#   make test-arm64: CI needs none of them)
 #
 # Idempotent: a package already installed is skipped, and apt is not touched at all when nothing
 # is missing. Works as root or through sudo. Python tools from PyPI (evo, used by the evaluation)
@@ -16,13 +18,15 @@ venv_dir="${here}/build/venv"
 core_only=0
 viewer=0
 fuzz=0
+arm64_root=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --core-only) core_only=1 ;;
     --viewer) viewer=1 ;;
     --fuzz) fuzz=1 ;;
+    --arm64) arm64_root="$2"; shift ;;
     --venv) venv_dir="$2"; shift ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
     *) echo "install_deps.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
   shift
@@ -52,6 +56,9 @@ pkgs=("${core_pkgs[@]}")
 if [[ $viewer -eq 1 ]]; then pkgs+=(rviz xvfb imagemagick); fi
 # Debian's clang does not pull in compiler-rt (libclang_rt.fuzzer, .asan, .ubsan): add it.
 if [[ $fuzz -eq 1 ]]; then pkgs+=(clang libclang-rt-14-dev); fi
+# arm64 (make test-arm64): the cross compiler, the user-mode emulator that runs the tests, and
+# mmdebstrap, which makes the arm64 root below.
+if [[ -n "$arm64_root" ]]; then pkgs+=(g++-aarch64-linux-gnu qemu-user-static mmdebstrap); fi
 
 missing=()
 for p in "${pkgs[@]}"; do
@@ -86,6 +93,53 @@ if [[ ${#missing[@]} -gt 0 ]]; then
   fi
 else
   echo "install_deps.sh: all ${#pkgs[@]} Debian packages present."
+fi
+
+# The arm64 root: the core's libraries (core_pkgs' lib* packages) and the C/C++ runtime headers,
+# Debian's arm64 packages from the host's apt sources, only extracted (no arm64 code runs; the
+# host's own apt cannot hold libopencv-dev for two architectures). Made again only when the
+# package list changes. Extracting runs no maintainer scripts, so the update-alternatives links
+# to the BLAS and LAPACK libraries are made here (the provider Debian ranks first among those
+# apt brought), as the providers' scripts would.
+if [[ -n "$arm64_root" ]]; then
+  arm64_pkgs=(libc6-dev libstdc++-12-dev)
+  for p in "${core_pkgs[@]}"; do [[ "$p" == lib* ]] && arm64_pkgs+=("$p"); done
+  arm64_list="${arm64_pkgs[*]}"
+  if [[ "$(cat "${arm64_root}/.vins_packages" 2>/dev/null)" != "$arm64_list" ]]; then
+    echo "install_deps.sh: making the arm64 root ${arm64_root}: ${arm64_list}"
+    rm -rf "${arm64_root}"
+    mkdir -p "$(dirname "${arm64_root}")"
+    arm64_root="$(cd "$(dirname "${arm64_root}")" && pwd)/$(basename "${arm64_root}")"
+    sources=(/etc/apt/sources.list /etc/apt/sources.list.d/*.list /etc/apt/sources.list.d/*.sources)
+    mirrors=()
+    for f in "${sources[@]}"; do [[ -s "$f" ]] && mirrors+=("$f"); done
+    if ! mmdebstrap --quiet --variant=extract --architectures=arm64 \
+        --include="$(tr ' ' ',' <<<"$arm64_list")" bookworm "${arm64_root}" "${mirrors[@]}" \
+        >/tmp/vins_arm64_root.log 2>&1; then
+      tail -n 20 /tmp/vins_arm64_root.log >&2
+      echo "install_deps.sh: mmdebstrap failed (full log: /tmp/vins_arm64_root.log)." >&2
+      exit 1
+    fi
+    # Links to absolute paths (libm.so -> /lib/aarch64-linux-gnu/libm.so.6) would reach the
+    # host's files: made relative, inside the root.
+    while IFS= read -r link; do
+      target="$(readlink "$link")"
+      ln -sfn "$(realpath -sm --relative-to="$(dirname "$link")" "${arm64_root}${target}")" "$link"
+    done < <(find "${arm64_root}/usr" "${arm64_root}/lib" -type l -lname '/*')
+    lib="${arm64_root}/usr/lib/aarch64-linux-gnu"
+    for name in blas lapack; do
+      for dir in openblas-pthread atlas "$name"; do
+        [[ -e "${lib}/${dir}/lib${name}.so.3" ]] || continue
+        for so in "lib${name}.so.3" "lib${name}.so"; do
+          [[ -e "${lib}/${dir}/${so}" ]] && ln -sfn "${dir}/${so}" "${lib}/${so}"
+        done
+        break
+      done
+    done
+    echo "$arm64_list" >"${arm64_root}/.vins_packages"
+  else
+    echo "install_deps.sh: arm64 root ${arm64_root} present."
+  fi
 fi
 
 # PyPI tools into the project's virtual environment (Debian's python, system site packages

@@ -25,10 +25,12 @@ if(VINS_BUILD_CORE_TESTS)
   # Config faults at start-up (missing file, misspelled key, wrong type, NaN / negative noise,
   # unknown camera model, malformed YAML): non-zero exit and one message naming the problem, from
   # vins_run and vins_config_check, and in ROS builds from the two nodes (own master, free port).
+  vins_test_program(vins_run_command vins_run)
+  vins_test_program(vins_config_check_command vins_config_check)
   add_test(NAME faults_config_programs
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_config_faults.sh
       ${PROJECT_SOURCE_DIR}/config/euroc/euroc_config.yaml
-      $<TARGET_FILE:vins_run> $<TARGET_FILE:vins_config_check>)
+      ${vins_run_command} ${vins_config_check_command})
   set_tests_properties(faults_config_programs PROPERTIES TIMEOUT 120)
 endif()
 if(VINS_ROS_ENABLED)

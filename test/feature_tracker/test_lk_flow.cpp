@@ -118,6 +118,11 @@ TEST(LkFlow, RecoversExactShiftsAsWellAsOpenCv) {
 
 TEST(LkFlow, VariantsGiveTheSameBits) {
   std::printf("variant on this CPU: %s\n", vt::lkFlowVariant());
+#if !defined(__x86_64__)
+  // The AVX2 variant is built for x86-64 only: elsewhere (arm64) the portable one is chosen, and
+  // the other tests here check it against OpenCV.
+  EXPECT_STREQ(vt::lkFlowVariant(), "portable");
+#endif
   for (const auto& [du, dv] : {std::pair<double, double>{2.6, -1.7}, {-21.3, 12.4}}) {
     const Pair p = makePair(du, dv);
     const auto pa = pyramid(p.a), pb = pyramid(p.b);

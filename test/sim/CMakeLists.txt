@@ -36,11 +36,12 @@ if(VINS_BUILD_CORE_TESTS)
     LIBS vins_sim_sequence vins_estimator vins_test_common opencv_imgcodecs)
 
   # scripts/asl_to_rosbag.py end to end on a generated sequence (Python, the project's venv).
+  vins_test_program(vins_sim_generate_command vins_sim_generate)
   add_test(NAME sim_asl_to_rosbag
     COMMAND ${VINS_PYTHON} -m unittest -v test_asl_to_rosbag
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(sim_asl_to_rosbag PROPERTIES
-    ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;VINS_SIM_GENERATE=$<TARGET_FILE:vins_sim_generate>"
+    ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;VINS_SIM_GENERATE=${vins_sim_generate_command}"
     TIMEOUT 300)
 endif()
 
