@@ -21,6 +21,14 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Every multiply and add rounded on its own, as written: GCC (and clang within a statement) fuses
+# a * b + c into one fused multiply-add wherever the target has the instruction, which arm64
+# always has, and the results then differ in the last bits from x86-64's, whose baseline (and
+# AVX2, without -mfma) has none, so nothing changes there. Code that reproduces OpenCV's or
+# another variant's float results (CLAHE, the LK kernel, the Shi-Tomasi scores) depends on it.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-ffp-contract=off)
+endif()
 if(VINS_WERROR)
   add_compile_options(-Werror)
 endif()
@@ -86,6 +94,26 @@ function(vins_add_gtest name)
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                        DISCOVERY_TIMEOUT 60 ${properties})
+endfunction()
+
+# vins_test_program(<var> <target>): a command that runs program <target>, for test scripts that
+# start it themselves: its file, or in a cross build (CMAKE_CROSSCOMPILING_EMULATOR, e.g.
+# cmake/aarch64-linux-gnu.cmake) a shell script beside it that runs it through the emulator.
+function(vins_test_program var target)
+  if(NOT CMAKE_CROSSCOMPILING_EMULATOR)
+    set(${var} "$<TARGET_FILE:${target}>" PARENT_SCOPE)
+    return()
+  endif()
+  set(command "")
+  foreach(word IN LISTS CMAKE_CROSSCOMPILING_EMULATOR)
+    string(APPEND command "'${word}' ")
+  endforeach()
+  set(launcher "${CMAKE_BINARY_DIR}/emulated/${target}")
+  file(GENERATE OUTPUT "${launcher}"
+       CONTENT "#!/bin/sh\nexec ${command}'$<TARGET_FILE:${target}>' \"$@\"\n"
+       FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+                        WORLD_READ WORLD_EXECUTE)
+  set(${var} "${launcher}" PARENT_SCOPE)
 endfunction()
 
 add_subdirectory(common)
