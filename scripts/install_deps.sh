@@ -39,7 +39,7 @@ export PATH="/usr/bin:/bin:/usr/sbin:/sbin:${PATH}"
 core_pkgs=(
   build-essential cmake pkg-config git
   libeigen3-dev libceres-dev libsuitesparse-dev libgoogle-glog-dev
-  libopencv-dev libopencv-contrib-dev libdeflate-dev libtcmalloc-minimal4
+  libopencv-dev libopencv-contrib-dev libtcmalloc-minimal4
   libgtest-dev libgmock-dev
   python3 python3-venv python3-numpy python3-yaml
 )
