@@ -3,4 +3,4 @@ vins_add_gtest(test_config_reader SOURCES test_config_reader.cpp test_image_file
 vins_add_gtest(test_module_params SOURCES test_module_params.cpp
   LIBS vins_camera_models vins_feature_tracker vins_estimator vins_pose_graph)
 vins_add_gtest(test_algorithm_choices SOURCES test_algorithm_choices.cpp
-  LIBS vins_camera_models vins_estimator)
+  LIBS vins_camera_models vins_feature_tracker vins_estimator vins_pose_graph)

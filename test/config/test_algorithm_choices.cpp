@@ -10,6 +10,8 @@
 #include "vins/common/algorithm_choice.h"
 #include "vins/common/config_reader.h"
 #include "vins/estimator/estimator_choices.h"
+#include "vins/feature_tracker/tracker_params.h"
+#include "vins/pose_graph/pose_graph_params.h"
 
 namespace {
 
@@ -100,6 +102,46 @@ TEST(AlgorithmChoices, PrintNamesEveryChoice) {
                            "imu_excitation_check     0", "failure_checks           original"}) {
     EXPECT_NE(os.str().find(line), std::string::npos) << line << "\n" << os.str();
   }
+}
+
+/// The shipped EuRoC config with @p extra appended.
+std::string eurocWith(const std::string& name, const std::string& extra) {
+  std::ifstream in(fs::path(VINS_SOURCE_DIR) / "config/euroc/euroc_config.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const fs::path dir = fs::temp_directory_path() / "vins_test_algorithm_choices";
+  fs::create_directories(dir);
+  const fs::path path = dir / (name + ".yaml");
+  std::ofstream(path) << ss.str() << "\n" << extra;
+  return path.string();
+}
+
+TEST(AlgorithmChoices, TheTrackerAndThePoseGraphFollowTheSwitch) {
+  const vins::ConfigReader ours(eurocWith("euroc_ours", ""));
+  EXPECT_TRUE(vins::tracker::TrackerParams::fromConfig(ours).track_refinement);
+  const vins::pose_graph::PoseGraphParams pg_ours = vins::pose_graph::PoseGraphParams::fromConfig(ours);
+  EXPECT_GT(pg_ours.database_min_dis_m, 0.0);
+  EXPECT_GT(pg_ours.pose_graph_window, 0);
+  EXPECT_TRUE(pg_ours.loop_fundamental_check);
+  EXPECT_EQ(pg_ours.brief_max_corners, 500);
+
+  const vins::ConfigReader original(eurocWith("euroc_original", "algorithm: original\n"));
+  EXPECT_FALSE(vins::tracker::TrackerParams::fromConfig(original).track_refinement);
+  const vins::pose_graph::PoseGraphParams pg = vins::pose_graph::PoseGraphParams::fromConfig(original);
+  EXPECT_EQ(pg.database_min_dis_m, 0.0);
+  EXPECT_EQ(pg.pose_graph_window, 0);
+  EXPECT_FALSE(pg.loop_fundamental_check);
+  EXPECT_EQ(pg.brief_max_corners, 0);
+
+  const vins::ConfigReader mixed(eurocWith(
+      "euroc_mixed", "algorithm: original\ntrack_refinement: 1\nloop_fundamental_check: 1\n"
+                     "brief_max_corners: 300\npose_graph_window: 50\n"));
+  EXPECT_TRUE(vins::tracker::TrackerParams::fromConfig(mixed).track_refinement);
+  const vins::pose_graph::PoseGraphParams pg_mixed = vins::pose_graph::PoseGraphParams::fromConfig(mixed);
+  EXPECT_TRUE(pg_mixed.loop_fundamental_check);
+  EXPECT_EQ(pg_mixed.brief_max_corners, 300);
+  EXPECT_EQ(pg_mixed.pose_graph_window, 50);
+  EXPECT_EQ(pg_mixed.database_min_dis_m, 0.0);  // not overridden: the original's
 }
 
 }  // namespace
