@@ -2,6 +2,7 @@
 
 Modules:
   readers   -- trajectory files (VINS csv, EuRoC ASL csv, TUM, an ASL folder) -> Trajectory
+  quat      -- w-first quaternions to and from SciPy's Rotation (without SciPy 1.14's scalar_first)
   evaluate  -- association, SE(3)/Sim(3)/position+yaw alignment, ATE and RPE (evo based)
   report    -- the stdout table and report.json
   plots     -- trajectory_top.png and ate_over_time.png (matplotlib, imported lazily)
